@@ -1,0 +1,17 @@
+// Subcommand registration for the smactl CLI. Each cmd_*.cpp adds its verbs to the app and
+// runs them through the libraries; this layer only parses, calls and prints.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace smactl::cli {
+
+void add_model_commands(CLI::App& app);
+void add_material_commands(CLI::App& app);
+
+/// A user-caused failure: printed as "smactl: error: ..." with exit code 1.
+struct UserError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace smactl::cli

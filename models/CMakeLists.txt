@@ -1,0 +1,17 @@
+# The default material is compiled in from its file so that there is one source of truth.
+set(SMACTL_DEFAULT_MATERIAL_FILE ${PROJECT_SOURCE_DIR}/examples/materials/niti-default.yaml)
+file(READ ${SMACTL_DEFAULT_MATERIAL_FILE} SMACTL_DEFAULT_MATERIAL_YAML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SMACTL_DEFAULT_MATERIAL_FILE})
+configure_file(src/default_material_yaml.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/default_material_yaml.hpp @ONLY)
+
+add_library(smactl_models
+  src/material.cpp
+  src/wire.cpp
+  src/thesis_wire.cpp
+  src/history.cpp
+)
+add_library(smactl::models ALIAS smactl_models)
+target_include_directories(smactl_models
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(smactl_models PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)

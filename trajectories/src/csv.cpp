@@ -1,0 +1,146 @@
+#include <smactl/trajectories/csv.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace smactl::trajectories {
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+struct Cell {
+  std::string text;
+  int column;  // 1-based character column of the cell's start
+};
+
+std::vector<Cell> split(const std::string& line) {
+  std::vector<Cell> cells;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    const std::string raw = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto lead = raw.find_first_not_of(" \t");
+    cells.push_back({trim(raw), static_cast<int>(start + (lead == std::string::npos ? 0 : lead)) + 1});
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return cells;
+}
+
+std::string at(const std::string& source, int line, int column) {
+  return source + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+}  // namespace
+
+std::optional<std::size_t> CsvTable::find(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  return std::nullopt;
+}
+
+std::size_t CsvTable::require(const std::string& name) const {
+  if (auto i = find(name)) return *i;
+  std::string have;
+  for (const auto& c : columns) have += (have.empty() ? "" : ", ") + c;
+  throw CsvError(source + ":" + std::to_string(header_line) + ": missing column '" + name +
+                 "' (columns: " + have + ")");
+}
+
+CsvTable parse_csv(const std::string& text, const std::string& source) {
+  CsvTable t;
+  t.source = source;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  bool have_header = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string tl = trim(line);
+    if (tl.empty()) continue;
+    if (tl[0] == '#') {
+      const std::string body = trim(tl.substr(1));
+      const auto colon = body.find(':');
+      if (colon != std::string::npos && colon > 0) {
+        t.metadata[trim(body.substr(0, colon))] = trim(body.substr(colon + 1));
+      }
+      continue;
+    }
+    const std::vector<Cell> cells = split(line);
+    if (!have_header) {
+      std::set<std::string> seen;
+      for (const auto& c : cells) {
+        if (c.text.empty()) throw CsvError(at(source, line_no, c.column) + ": empty column name in header");
+        if (!seen.insert(c.text).second) {
+          throw CsvError(at(source, line_no, c.column) + ": duplicate column '" + c.text + "'");
+        }
+        t.columns.push_back(c.text);
+      }
+      t.header_line = line_no;
+      have_header = true;
+      continue;
+    }
+    if (cells.size() != t.columns.size()) {
+      throw CsvError(at(source, line_no, 1) + ": " + std::to_string(cells.size()) + " cells, expected " +
+                     std::to_string(t.columns.size()) + " (one per header column)");
+    }
+    std::vector<double> row(cells.size());
+    for (std::size_t j = 0; j < cells.size(); ++j) {
+      const Cell& c = cells[j];
+      const std::string where = at(source, line_no, c.column) + " (column '" + t.columns[j] + "')";
+      if (c.text.empty()) throw CsvError(where + ": empty cell");
+      double v = 0;
+      const char* b = c.text.data();
+      const char* e = b + c.text.size();
+      if (*b == '+') ++b;
+      const auto res = std::from_chars(b, e, v);
+      if (res.ec != std::errc() || res.ptr != e) {
+        throw CsvError(where + ": '" + c.text + "' is not a number");
+      }
+      if (!std::isfinite(v)) throw CsvError(where + ": '" + c.text + "' is not a finite number");
+      row[j] = v;
+    }
+    t.rows.push_back(std::move(row));
+    t.line_numbers.push_back(line_no);
+  }
+  if (!have_header) throw CsvError(source + ": no header row (an empty file?)");
+  return t;
+}
+
+CsvTable read_csv_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CsvError(path + ": cannot open file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_csv(ss.str(), path);
+}
+
+void write_csv(std::ostream& os, const std::vector<std::string>& columns,
+               const std::vector<std::vector<std::string>>& rows,
+               const std::map<std::string, std::string>& metadata) {
+  for (const auto& [k, v] : metadata) os << "# " << k << ": " << v << "\n";
+  for (std::size_t j = 0; j < columns.size(); ++j) os << (j ? "," : "") << columns[j];
+  os << "\n";
+  for (const auto& r : rows) {
+    for (std::size_t j = 0; j < r.size(); ++j) os << (j ? "," : "") << r[j];
+    os << "\n";
+  }
+}
+
+std::string format_number(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+}  // namespace smactl::trajectories
