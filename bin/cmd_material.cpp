@@ -34,27 +34,23 @@ void print_thesis_table(const models::Material& mat, bool markdown, bool json) {
     std::cout << nlohmann::json{{"material", mat.name}, {"rows", j}}.dump() << "\n";
     return;
   }
-  int held = 0;
   if (markdown) {
-    std::cout << "| quantity | thesis | " << mat.name << " | unit | requirement | holds | source |\n";
-    std::cout << "|---|---|---|---|---|---|---|\n";
+    std::cout << models::thesis_table_markdown(mat);
+    return;
   }
+  int held = 0;
   for (const auto& r : rows) {
     held += r.holds;
     const std::string req = r.relation == "=" ? "within " + num(100 * r.tolerance, 3) + " %"
                                               : "model " + r.relation + " thesis";
-    if (markdown) {
-      std::cout << "| " << r.quantity << " | " << num(r.thesis) << " | " << num(r.model) << " | "
-                << r.unit << " | " << req << " | " << (r.holds ? "yes" : "**no**") << " | "
-                << r.source << " |\n";
-    } else {
+    {
       std::cout << std::left << std::setw(58) << r.quantity << std::right << std::setw(10)
                 << num(r.thesis) << std::setw(12) << num(r.model) << "  " << std::left
                 << std::setw(6) << r.unit << std::setw(18) << req << (r.holds ? "ok" : "MISSED")
                 << "\n";
     }
   }
-  if (!markdown) std::cout << held << " of " << rows.size() << " thesis facts reproduced\n";
+ std::cout << held << " of " << rows.size() << " thesis facts reproduced\n";
 }
 
 void print_material(const models::Material& mat, bool json) {

@@ -47,8 +47,11 @@ void run_eval(const EvalOptions& o) {
     c1 = in.require("stress_MPa");
     s1 = 1e6;
   } else {
+    std::string have;
+    for (const auto& c : in.columns) have += (have.empty() ? "" : ", ") + c;
     throw tr::CsvError(in.source + ":" + std::to_string(in.header_line) +
-                       ": expected exactly two of the columns strain, stress_MPa, temperature_C");
+                       ": expected exactly two of the columns strain, stress_MPa, temperature_C"
+                       " (columns: " + have + ")");
   }
   if (o.initial_m < 0 || o.initial_m > 1) throw UserError("--initial-m must lie in [0, 1]");
   std::vector<std::array<double, 2>> inputs;

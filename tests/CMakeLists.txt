@@ -1,6 +1,20 @@
 include(GoogleTest)
 add_executable(smactl_tests
   test_constitutive.cpp
+  test_material.cpp
+  test_csv.cpp
 )
-target_link_libraries(smactl_tests PRIVATE smactl::models smactl::trajectories GTest::gtest_main)
+# Ceres only for ceres::Jet (derivatives through the templated model).
+target_link_libraries(smactl_tests PRIVATE smactl::models smactl::trajectories smactl::optimizer
+  Ceres::ceres GTest::gtest_main)
+target_compile_definitions(smactl_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_tests DISCOVERY_TIMEOUT 60)
+
+# End-to-end tests of the command line: run the built smactl binary.
+add_executable(smactl_cli_tests test_cli.cpp)
+target_link_libraries(smactl_cli_tests PRIVATE smactl::trajectories nlohmann_json::nlohmann_json
+  GTest::gtest_main)
+target_compile_definitions(smactl_cli_tests PRIVATE SMACTL_BIN="$<TARGET_FILE:smactl>"
+  SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(smactl_cli_tests smactl)
+gtest_discover_tests(smactl_cli_tests DISCOVERY_TIMEOUT 60)

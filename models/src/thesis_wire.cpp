@@ -1,6 +1,8 @@
 #include <smactl/models/thesis_wire.hpp>
 
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <limits>
 
 namespace smactl::models {
@@ -173,6 +175,27 @@ std::vector<ThesisComparison> compare_with_thesis(const Material& mat) {
   add("bias spring rig at 22 C: m", "§3.3", "-", 1.0, cold.state.m, "=", 0.05);
   add("bias spring rig heated to 75 C: m", "§3.3", "-", 0.0, hot.state.m, "=", 0.05);
   return rows;
+}
+
+namespace {
+std::string num(double v) {
+  std::ostringstream os;
+  os << std::setprecision(4) << v;
+  return os.str();
+}
+}  // namespace
+
+std::string thesis_table_markdown(const Material& mat) {
+  std::ostringstream os;
+  os << "| quantity | thesis | " << mat.name << " | unit | requirement | holds | source |\n";
+  os << "|---|---|---|---|---|---|---|\n";
+  for (const auto& r : compare_with_thesis(mat)) {
+    const std::string req = r.relation == "=" ? "within " + num(100 * r.tolerance) + " %"
+                                              : "model " + r.relation + " thesis";
+    os << "| " << r.quantity << " | " << num(r.thesis) << " | " << num(r.model) << " | " << r.unit
+       << " | " << req << " | " << (r.holds ? "yes" : "**no**") << " | " << r.source << " |\n";
+  }
+  return os.str();
 }
 
 }  // namespace smactl::models

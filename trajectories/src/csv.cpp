@@ -59,7 +59,9 @@ std::size_t CsvTable::require(const std::string& name) const {
 CsvTable parse_csv(const std::string& text, const std::string& source) {
   CsvTable t;
   t.source = source;
-  std::istringstream in(text);
+  // A UTF-8 byte order mark (spreadsheets' "CSV UTF-8" export) is not part of the first name.
+  const bool bom = text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0;
+  std::istringstream in(bom ? text.substr(3) : text);
   std::string line;
   int line_no = 0;
   bool have_header = false;
@@ -91,8 +93,17 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
       continue;
     }
     if (cells.size() != t.columns.size()) {
-      throw CsvError(at(source, line_no, 1) + ": " + std::to_string(cells.size()) + " cells, expected " +
-                     std::to_string(t.columns.size()) + " (one per header column)");
+      const std::string counts = std::to_string(cells.size()) + " cells, expected " +
+                                 std::to_string(t.columns.size()) + " (one per header column)";
+      if (cells.size() < t.columns.size()) {
+        // Point just past the row's last character, at the first column left without a cell.
+        const auto last = line.find_last_not_of(" \t");
+        const int end_col = static_cast<int>(last == std::string::npos ? 0 : last + 1) + 1;
+        throw CsvError(at(source, line_no, end_col) + ": " + counts + ": no cell for column '" +
+                       t.columns[cells.size()] + "'");
+      }
+      throw CsvError(at(source, line_no, cells[t.columns.size()].column) + ": " + counts +
+                     ": extra cell after the last column '" + t.columns.back() + "'");
     }
     std::vector<double> row(cells.size());
     for (std::size_t j = 0; j < cells.size(); ++j) {
@@ -102,7 +113,7 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
       double v = 0;
       const char* b = c.text.data();
       const char* e = b + c.text.size();
-      if (*b == '+') ++b;
+      if (*b == '+' && c.text.size() > 1 && c.text[1] != '-') ++b;  // from_chars takes no '+'
       const auto res = std::from_chars(b, e, v);
       if (res.ec != std::errc() || res.ptr != e) {
         throw CsvError(where + ": '" + c.text + "' is not a number");

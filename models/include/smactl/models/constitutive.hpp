@@ -294,6 +294,9 @@ AffineLine<T> line_at_fixed(const BilinearCoefficients<C>& c, const T& fixed, bo
   return l;
 }
 
+/// Rounding allowance at the ends of the material's temperature range, K.
+inline constexpr double kRangeSlack_K = 1e-9;
+
 /// Typical modulus used to weigh the stress equation against the strain equation (Pa).
 inline constexpr double kStressScale_Pa = 1e10;
 
@@ -369,7 +372,8 @@ Candidate solve_line_temperature(const AffineLine<T>& l, const T& e, const T& p,
       free = T(bound);
     }
     cand.found = true;
-    cand.in_range = value_of(theta) >= opt.theta_min_C && value_of(theta) <= opt.theta_max_C;
+    cand.in_range = value_of(theta) >= opt.theta_min_C - kRangeSlack_K &&
+                    value_of(theta) <= opt.theta_max_C + kRangeSlack_K;
     return cand;
   }
   std::array<T, 2> roots;
@@ -380,7 +384,7 @@ Candidate solve_line_temperature(const AffineLine<T>& l, const T& e, const T& p,
   for (int i = 0; i < n; ++i) {
     const double tv = value_of(roots[i]);
     if (!std::isfinite(tv)) continue;
-    const bool in = tv >= opt.theta_min_C && tv <= opt.theta_max_C;
+    const bool in = tv >= opt.theta_min_C - kRangeSlack_K && tv <= opt.theta_max_C + kRangeSlack_K;
     const double dist = std::abs(tv - target_C);
     if (best < 0 || (in && !best_in) || (in == best_in && dist < best_dist)) {
       best = i;

@@ -79,6 +79,9 @@ struct ThesisComparison {
 /// The thesis facts about its wire (§3.2-§3.5, Table 3.2-3.4) evaluated for `mat`.
 std::vector<ThesisComparison> compare_with_thesis(const Material& mat);
 
+/// The comparison as a Markdown table (docs/default-material.md embeds it verbatim).
+std::string thesis_table_markdown(const Material& mat);
+
 /// The rigs' wire data used by compare_with_thesis.
 struct ThesisWireData {
   static constexpr double ambient_C = 22.0;

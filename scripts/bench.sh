@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Builds the Google Benchmark programs of bench/ in Release (build dir build-bench) and runs
+# them, printing a table. Numbers and the machine they came from: docs/performance.md.
+# Extra arguments go to the benchmark program, e.g. scripts/bench.sh --benchmark_filter=Stress
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+
+cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DSMACTL_BENCH=ON >/dev/null
+cmake --build build-bench -j"$(nproc)" --target smactl_bench_drivers
+
+echo "== machine =="
+echo "nproc: $(nproc)"
+echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+echo "compiler: $(${CXX:-c++} --version | head -n1)"
+echo "build type: Release"
+echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+echo "== bench/bench_drivers (one step = one call, 4096-step history per iteration) =="
+build-bench/bench/smactl_bench_drivers --benchmark_min_time=0.5 --benchmark_format=console "$@"
