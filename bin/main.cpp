@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "smactl 0.1.0");
   smactl::cli::add_model_commands(app);
   smactl::cli::add_material_commands(app);
+  smactl::cli::add_simulate_commands(app);
   std::string verb;
   if (const CLI::App* parent = unknown_verb(app, argc, argv, verb)) {
     std::cerr << "smactl: unknown command '" << verb << "'\n\n" << parent->help();

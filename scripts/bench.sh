@@ -7,7 +7,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DSMACTL_BENCH=ON >/dev/null
-cmake --build build-bench -j"$(nproc)" --target smactl_bench_drivers
+cmake --build build-bench -j"$(nproc)" --target smactl_bench_drivers smactl_bench_plants
 
 echo "== machine =="
 echo "nproc: $(nproc)"
@@ -17,3 +17,5 @@ echo "build type: Release"
 echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
 echo "== bench/bench_drivers (one step = one call, 4096-step history per iteration) =="
 build-bench/bench/smactl_bench_drivers --benchmark_min_time=0.5 --benchmark_format=console "$@"
+echo "== bench/bench_plants (one iteration = one sample period of the rig; sim_s_per_s = real-time factor) =="
+build-bench/bench/smactl_bench_plants --benchmark_min_time=0.5 --benchmark_format=console "$@"

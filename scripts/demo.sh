@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The README's first command: installs what is missing, builds, and runs the most complete
 # end-to-end job smactl has so far on the built-in default material (`smactl demo` comes later):
-# the default material against the thesis, and a shape-memory and a pseudoelastic history through
-# `smactl model eval`. Output goes to ./out/.
+# the default material against the thesis, a shape-memory and a pseudoelastic history through
+# `smactl model eval`, and currents through the simulated thesis rigs (`smactl simulate`, default
+# rig `mass`) with plots. Output goes to ./out/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -23,4 +24,21 @@ awk -F, '/^#/{next} $1=="time_s"{print "time_s,stress_MPa,temperature_C"; next} 
 "$smactl" model eval --input out/pe-stress.csv -o out/pe-strain.csv --json
 awk -F, '/^#/{next} $1=="time_s"{print "time_s,strain,stress_MPa"; next} {print $1","$2","$4}' out/pseudoelastic-75C.csv > out/pe-strain-stress.csv
 "$smactl" model eval --input out/pe-strain-stress.csv -o out/pe-temperature.csv --initial-temperature-C 75 --json
+echo "== the virtual rigs (docs/rigs.md): simulate currents through the built-in thesis rigs =="
+"$smactl" simulate --rig mass --input examples/currents/mass-heat-cool.csv -o out/mass-simulate.csv
+"$smactl" simulate --rig finger --input examples/currents/finger-sine-fig4.4.csv -o out/finger-simulate.csv
+"$smactl" simulate --rig beam --input examples/currents/beam-fig5.10.csv -o out/beam-simulate.csv
+"$smactl" simulate --rig frame --input examples/currents/frame-saddle.csv -o out/frame-simulate.csv
+if command -v gnuplot >/dev/null; then
+  gnuplot -e "set terminal pngcairo size 900,600 noenhanced; set output 'out/mass-simulate.png'; \
+    set datafile separator ','; set key autotitle columnhead; set multiplot layout 2,1; \
+    set ylabel 'q (mm)'; plot 'out/mass-simulate.csv' using 1:3 with lines title 'true q', '' using 1:2 with points pt 7 ps 0.3 title 'LVDT'; \
+    set ylabel 'wire (C)'; set xlabel 'time (s)'; plot '' using 1:5 with lines title 'temperature'; unset multiplot" \
+    && echo "plot: out/mass-simulate.png"
+  gnuplot -e "set terminal pngcairo size 900,600 noenhanced; set output 'out/beam-simulate.png'; \
+    set datafile separator ','; set key autotitle columnhead; set multiplot layout 2,1; \
+    set ylabel 'curvature (1/m)'; plot 'out/beam-simulate.csv' using 1:3 with lines title 'true', '' using 1:2 with points pt 7 ps 0.3 title 'camera'; \
+    set ylabel 'wires (C)'; set xlabel 'time (s)'; plot '' using 1:5 with lines title 'top', '' using 1:8 with lines title 'bottom'; unset multiplot" \
+    && echo "plot: out/beam-simulate.png"
+fi
 echo "done: results in out/"

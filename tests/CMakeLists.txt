@@ -3,15 +3,18 @@ add_executable(smactl_tests
   test_constitutive.cpp
   test_material.cpp
   test_csv.cpp
+  test_beam_thermal.cpp
+  test_plants.cpp
+  test_rig.cpp
 )
 # Ceres only for ceres::Jet (derivatives through the templated model).
 target_link_libraries(smactl_tests PRIVATE smactl::models smactl::trajectories smactl::optimizer
-  Ceres::ceres GTest::gtest_main)
+  smactl::runtime Ceres::ceres GTest::gtest_main)
 target_compile_definitions(smactl_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_tests DISCOVERY_TIMEOUT 60)
 
 # End-to-end tests of the command line: run the built smactl binary.
-add_executable(smactl_cli_tests test_cli.cpp)
+add_executable(smactl_cli_tests test_cli.cpp test_cli_simulate.cpp)
 target_link_libraries(smactl_cli_tests PRIVATE smactl::trajectories nlohmann_json::nlohmann_json
   GTest::gtest_main)
 target_compile_definitions(smactl_cli_tests PRIVATE SMACTL_BIN="$<TARGET_FILE:smactl>"

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "default_material_yaml.hpp"  // generated: kDefaultMaterialYaml
+#include "yaml_input.hpp"
 
 namespace smactl::models {
 
@@ -18,34 +19,11 @@ namespace {
 
 constexpr double kMPa = 1e6;
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os << std::setprecision(10) << v;
-  return os.str();
-}
-
-std::string where(const std::string& source, const YAML::Node& node) {
-  const YAML::Mark mk = node.Mark();
-  if (mk.line < 0) return source;
-  return source + ":" + std::to_string(mk.line + 1) + ":" + std::to_string(mk.column + 1);
-}
+using yaml_input::fmt;
+using yaml_input::where;
 
 double read_number(const YAML::Node& node, const std::string& source, const std::string& key) {
-  if (!node.IsScalar()) {
-    throw MaterialError(where(source, node) + ": key '" + key + "': expected a number");
-  }
-  double v = 0;
-  try {
-    v = node.as<double>();
-  } catch (const YAML::Exception&) {
-    throw MaterialError(where(source, node) + ": key '" + key + "': value '" + node.Scalar() +
-                        "' is not a number");
-  }
-  if (!std::isfinite(v)) {
-    throw MaterialError(where(source, node) + ": key '" + key + "': value " + node.Scalar() +
-                        " is not a finite number");
-  }
-  return v;
+  return yaml_input::read_number<MaterialError>(node, source, key);
 }
 
 std::array<double, 4> read4(const YAML::Node& root, const std::string& source,
@@ -63,25 +41,12 @@ std::array<double, 4> read4(const YAML::Node& root, const std::string& source,
 
 double read_scalar(const YAML::Node& map, const std::string& source, const std::string& key,
                    const std::string& prefix, std::optional<double> fallback = std::nullopt) {
-  const YAML::Node n = map[key];
-  if (!n) {
-    if (fallback) return *fallback;
-    throw MaterialError(where(source, map) + ": missing key '" + prefix + key + "'");
-  }
-  return read_number(n, source, prefix + key);
+  return yaml_input::read_scalar<MaterialError>(map, source, key, prefix, fallback);
 }
 
 void reject_unknown_keys(const YAML::Node& map, const std::set<std::string>& known,
                          const std::string& source, const std::string& prefix) {
-  for (const auto& kv : map) {
-    const std::string k = kv.first.as<std::string>();
-    if (!known.count(k)) {
-      std::string list;
-      for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
-      throw MaterialError(where(source, kv.first) + ": unknown key '" + prefix + k +
-                          "' (expected one of: " + list + ")");
-    }
-  }
+  yaml_input::reject_unknown_keys<MaterialError>(map, known, source, prefix);
 }
 
 struct VertexValues {

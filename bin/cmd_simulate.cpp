@@ -1,0 +1,234 @@
+#include "commands.hpp"
+
+#include <smactl/models/simulate.hpp>
+#include <smactl/runtime/closed_loop.hpp>
+#include <smactl/trajectories/schedule.hpp>
+#include <smactl/trajectories/csv.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+
+namespace smactl::cli {
+
+namespace {
+
+namespace tr = smactl::trajectories;
+namespace md = smactl::models;
+
+struct SimulateOptions {
+  std::string rig = "mass";
+  std::string input, schedule, output;
+  std::string controller = "ol+pi";
+  bool json = false;
+};
+
+/// Reads `time_s` and one current_<channel>_A column per channel (a one-channel rig also takes
+/// current_A); checks times and signs with file:line.
+md::CurrentSeries read_currents(const tr::CsvTable& in, const md::VirtualRig& rig) {
+  md::CurrentSeries s;
+  const std::size_t tcol = in.require("time_s");
+  std::vector<std::size_t> cols;
+  for (const md::ChannelInfo& ch : rig.channels()) {
+    const std::string name = "current_" + ch.name + "_A";
+    if (auto c = in.find(name)) {
+      cols.push_back(*c);
+    } else if (rig.channels().size() == 1 && in.find("current_A")) {
+      cols.push_back(*in.find("current_A"));
+    } else {
+      std::string want;
+      for (const md::ChannelInfo& c : rig.channels()) want += (want.empty() ? "" : ", ") + ("current_" + c.name + "_A");
+      if (rig.channels().size() == 1) want += " (or current_A)";
+      std::string have;
+      for (const auto& c : in.columns) have += (have.empty() ? "" : ", ") + c;
+      throw UserError(in.source + ":" + std::to_string(in.header_line) + ": rig '" +
+                      rig.rig().name + "' needs the column(s) " + want + "; the file has " + have);
+    }
+  }
+  if (in.rows.empty()) throw UserError(in.source + ": no data rows");
+  for (std::size_t r = 0; r < in.rows.size(); ++r) {
+    const double t = in.rows[r][tcol];
+    if (r > 0 && !(t > s.time_s.back())) {
+      throw UserError(in.source + ":" + std::to_string(in.line_numbers[r]) + ": time_s " +
+                      tr::format_number(t) + " is not after the previous row's " +
+                      tr::format_number(s.time_s.back()) + " (times must increase)");
+    }
+    std::vector<double> row;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const double v = in.rows[r][cols[c]];
+      if (!rig.channels()[c].is_signed && v < 0) {
+        throw UserError(in.source + ":" + std::to_string(in.line_numbers[r]) + ": column '" +
+                        in.columns[cols[c]] + "': current " + tr::format_number(v) +
+                        " A is negative, but channel '" + rig.channels()[c].name +
+                        "' drives a single wire (only two-wire channels are signed, eq. 3.15)");
+      }
+      row.push_back(v);
+    }
+    s.time_s.push_back(t);
+    s.current_A.push_back(std::move(row));
+  }
+  return s;
+}
+
+void write_log(const std::string& path, const md::RunLog& log,
+               const std::map<std::string, std::string>& meta) {
+  std::vector<std::vector<std::string>> rows;
+  rows.reserve(log.rows.size());
+  for (const auto& r : log.rows) {
+    std::vector<std::string> cells;
+    cells.reserve(r.size());
+    for (double v : r) cells.push_back(tr::format_number(v));
+    rows.push_back(std::move(cells));
+  }
+  std::ofstream out(path);
+  if (!out) throw UserError(path + ": cannot write output file");
+  tr::write_csv(out, log.columns, rows, meta);
+  out.close();
+  if (!out) throw UserError(path + ": write failed");
+}
+
+void run_simulate(const SimulateOptions& o) {
+  if (o.input.empty() == o.schedule.empty()) {
+    throw CLI::ValidationError("give exactly one of --input (currents) and --schedule");
+  }
+  const md::Rig rig = md::resolve_rig(o.rig);
+  md::VirtualRig vr(rig);
+  md::RunLog log;
+  std::map<std::string, std::string> meta = {
+      {"rig", rig.name},
+      {"rig_type", md::to_string(rig.type)},
+      {"material", rig.material.name},
+      {"sample_rate_Hz", tr::format_number(rig.sample_rate_Hz)},
+      {"mismatch", rig.mismatch.any() ? "yes (seed " + std::to_string(rig.mismatch.seed) + ")" : "none"}};
+  runtime::TrackingStats stats;
+  double preparation_s = 0;
+  if (!o.input.empty()) {
+    const tr::CsvTable in = tr::read_csv_file(o.input);
+    const md::CurrentSeries currents = read_currents(in, vr);
+    log = md::simulate_open_loop(vr, currents);
+    meta["input"] = o.input;
+  } else {
+    const runtime::ControllerMode mode = runtime::parse_controller_mode(o.controller);
+    const tr::Schedule s = tr::read_schedule_file(o.schedule);
+    if (auto it = s.metadata.find("rig"); it != s.metadata.end() && it->second != rig.name) {
+      throw UserError(o.schedule + ": the schedule was made for rig '" + it->second + "', not '" + rig.name + "'");
+    }
+    if (auto it = s.metadata.find("preparation_s"); it != s.metadata.end()) preparation_s = std::stod(it->second);
+    runtime::ClosedLoopResult res;
+    try {
+      res = runtime::run_schedule(vr, s, mode);
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
+    log = std::move(res.log);
+    stats = res.stats;
+    meta["schedule"] = o.schedule;
+    meta["controller"] = runtime::to_string(mode);
+  }
+  write_log(o.output, log, meta);
+
+  // summary: first/last/min/max of each true output, hottest wire
+  nlohmann::ordered_json j;
+  j["rig"] = rig.name;
+  j["input"] = o.input.empty() ? o.schedule : o.input;
+  j["output"] = o.output;
+  j["samples"] = log.rows.size();
+  j["saturated_samples"] = log.saturated_samples;
+  const auto& first = log.rows.front();
+  const auto& last = log.rows.back();
+  for (const md::OutputInfo& out : vr.outputs()) {
+    const std::string name = "true_" + out.name + "_" + out.file_unit;
+    const std::size_t c = log.column(name);
+    double lo = first[c], hi = first[c];
+    for (const auto& r : log.rows) {
+      lo = std::min(lo, r[c]);
+      hi = std::max(hi, r[c]);
+    }
+    j["outputs"][out.name + "_" + out.file_unit] = {{"start", first[c]}, {"end", last[c]}, {"min", lo}, {"max", hi}};
+  }
+  for (const std::string& w : vr.plant().wire_names()) {
+    const std::size_t ct = log.column("temperature_" + w + "_C"), cm = log.column("m_" + w);
+    double tmax = first[ct];
+    for (const auto& r : log.rows) tmax = std::max(tmax, r[ct]);
+    j["wires"][w] = {{"max_temperature_C", tmax}, {"m_start", first[cm]}, {"m_end", last[cm]}};
+  }
+  if (!stats.outputs.empty()) {
+    // tracking error of the true output against the reference, after the preparation segment
+    j["controller"] = o.controller;
+    j["preparation_s"] = preparation_s;
+    const std::size_t t = 0;
+    for (std::size_t i = 0; i < stats.outputs.size(); ++i) {
+      const std::size_t cr = log.column("ref_" + stats.outputs[i]), ct = log.column("true_" + stats.outputs[i]);
+      double sq = 0, mx = 0;
+      int n = 0;
+      for (const auto& r : log.rows) {
+        if (r[t] - log.rows.front()[t] < preparation_s - 1e-9) continue;
+        const double e = r[cr] - r[ct];
+        sq += e * e;
+        mx = std::max(mx, std::abs(e));
+        ++n;
+      }
+      j["tracking"][stats.outputs[i]] = {{"rms", n ? std::sqrt(sq / n) : 0.0}, {"max_abs", mx}};
+    }
+  }
+  if (o.json) {
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << "simulate: rig '" << rig.name << "' (" << md::to_string(rig.type) << "), "
+            << log.rows.size() << " samples at " << rig.sample_rate_Hz << " Hz -> " << o.output << "\n";
+  for (const auto& [k, v] : j["outputs"].items()) {
+    std::cout << "  " << k << ": start " << v["start"].get<double>() << ", end " << v["end"].get<double>()
+              << ", range [" << v["min"].get<double>() << ", " << v["max"].get<double>() << "]\n";
+  }
+  if (j.contains("tracking")) {
+    for (const auto& [k, v] : j["tracking"].items()) {
+      std::cout << "  tracking error " << k << " (" << o.controller << ", after " << preparation_s
+                << " s preparation): RMS " << v["rms"].get<double>() << ", max " << v["max_abs"].get<double>() << "\n";
+    }
+  }
+  for (const auto& [k, v] : j["wires"].items()) {
+    std::cout << "  wire " << k << ": max " << v["max_temperature_C"].get<double>() << " C, m "
+              << v["m_start"].get<double>() << " -> " << v["m_end"].get<double>() << "\n";
+  }
+  for (const auto& [k, v] : j["wires"].items()) {
+    const double tmax = v["max_temperature_C"].get<double>();
+    if (tmax > rig.limits.max_temperature_C) {
+      std::cout << "  warning: wire " << k << " reached " << tmax << " C, above limits.max_temperature_C "
+                << rig.limits.max_temperature_C << " C";
+      if (tmax > rig.material.theta_max_C) {
+        std::cout << " and outside the material's validated range (up to " << rig.material.theta_max_C << " C)";
+      }
+      std::cout << "\n";
+    }
+  }
+  if (log.saturated_samples > 0) {
+    std::cout << "  warning: the DA clamped the command in " << log.saturated_samples
+              << " samples (limits.max_current_A " << rig.limits.max_current_A << " A)\n";
+  }
+}
+
+}  // namespace
+
+void add_simulate_commands(CLI::App& app) {
+  auto opts = std::make_shared<SimulateOptions>();
+  auto* sim = app.add_subcommand(
+      "simulate", "Run currents through the virtual rig (plant with mismatch, sampled sensors, DA)");
+  sim->add_option("--rig", opts->rig, "Rig file or built-in rig (mass, bias-spring, differential, finger, beam, frame)")
+      ->capture_default_str();
+  auto* in = sim->add_option("--input", opts->input, "CSV: time_s and current_<channel>_A per channel")
+                 ->check(CLI::ExistingFile);
+  auto* sc = sim->add_option("--schedule", opts->schedule, "Schedule CSV (smactl schedule) to run with the controller")
+                 ->check(CLI::ExistingFile);
+  in->excludes(sc);
+  sim->add_option("--controller", opts->controller, "With --schedule: ol (open loop alone), pi (PI alone), ol+pi")
+      ->check(CLI::IsMember({"ol", "pi", "ol+pi"}))
+      ->capture_default_str();
+  sim->add_option("-o,--output", opts->output, "Run log CSV")->required();
+  sim->add_flag("--json", opts->json, "Print a one-object JSON summary");
+  sim->callback([opts] { run_simulate(*opts); });
+}
+
+}  // namespace smactl::cli

@@ -1,0 +1,42 @@
+# Case 3 of the thesis (§3.4, Table 3.5): two NiTi wires in series pulling against each other,
+# one amplifier whose sign picks the heated wire (eq. 3.15). Wire 1 is above the block, wire 2
+# below; q = l_1 - l_ref of wire 1 (mm). Both wires pre-strained to m = 0.5 before installation.
+format: smactl-rig/1
+name: differential
+type: differential
+description: Differential two-wire SMA actuator (thesis §3.4, Table 3.5)
+material: niti-default
+ambient_C: 22
+sample_rate_Hz: 20
+internal_step_s: 0.0001
+wire:
+  l_ref_mm: 209               # assumption: same wire length as the bias-spring rig
+  area_mm2: 0.06
+  tau_s: 4.0
+  c_K_per_A2: 250
+mechanics:
+  mass_kg: 0.080              # assumption: the bias-spring rig's block, spring replaced by wire 2
+  damping_N_s_per_m: 10
+prestrain:
+  martensite_fraction: 0.5    # §3.4
+limits:
+  max_current_A: 1.0
+  max_temperature_C: 100
+  max_heating_rate_K_per_s: 60
+da:
+  resolution_A: 0.0005
+sensors:
+  q: {resolution_mm: 0.006, noise_mm: 0.002}
+pi:
+  pair: {kp_A2_per_m: 3000, ti_s: 3.8}         # Table 3.5, used (calculated: 3400, 4.0)
+mismatch:
+  seed: 3
+  ambient_offset_K: 1.0
+  tau_rel_sigma: 0.05
+  c_rel_sigma: 0.05
+  transformation_stress_offset_MPa: 5
+  prestrain_sigma: 0.001
+assumptions:
+  - "wire length 209 mm and the 80 g block of the bias-spring rig (Table 3.5 gives neither)"
+  - "tau and c as for the wire of Table 3.3"
+  - "sensor noise 2 um; limits beyond I_max and the mismatch values are not in the thesis"
