@@ -9,6 +9,9 @@ namespace smactl::cli {
 void add_model_commands(CLI::App& app);
 void add_material_commands(CLI::App& app);
 void add_simulate_commands(CLI::App& app);
+void add_schedule_commands(CLI::App& app);
+void add_tune_commands(CLI::App& app);
+void add_trajectory_commands(CLI::App& app);
 
 /// A user-caused failure: printed as "smactl: error: ..." with exit code 1.
 struct UserError : std::runtime_error {

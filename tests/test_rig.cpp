@@ -348,8 +348,10 @@ TEST(RigValues, MassRigTable33) {
   EXPECT_SI(r.sample_rate_Hz, 20.0);
   EXPECT_SI(r.limits.max_current_A, 1.0);
   ASSERT_EQ(r.pi.size(), 1u);
-  EXPECT_SI(r.pi[0].kp, 800.0);  // A^2/m
-  EXPECT_SI(r.pi[0].ti_s, 1.0);
+  // gains: the thesis's gain-margin procedure on this rig's material (the file's comment; the
+  // thesis's 72 / 800 are for its wire, LinearThesis.RigFilesCarryTheGainMarginGains...)
+  EXPECT_SI(r.pi[0].kp, 36.17);  // A^2/m
+  EXPECT_SI(r.pi[0].ti_s, 4.0);
   EXPECT_SI(r.da_resolution_A, 0.5e-3);  // §3.2.1: 0.5 mA
   ASSERT_EQ(r.sensors.size(), 1u);
   EXPECT_SI(r.sensors[0].resolution, 6e-6);  // LVDT 6 um, in m
@@ -372,8 +374,8 @@ TEST(RigValues, BiasSpringRigTable34) {
   EXPECT_SI(r.spring->stiffness_N_per_m, 3650.0);
   EXPECT_SI(r.spring->pretension_m, 10.1e-3);
   ASSERT_EQ(r.pi.size(), 1u);
-  EXPECT_SI(r.pi[0].kp, 2000.0);
-  EXPECT_SI(r.pi[0].ti_s, 1.0);
+  EXPECT_SI(r.pi[0].kp, 6497.0);
+  EXPECT_SI(r.pi[0].ti_s, 4.0);
 }
 
 TEST(RigValues, DifferentialRigTable35) {
@@ -383,8 +385,8 @@ TEST(RigValues, DifferentialRigTable35) {
   EXPECT_EQ(*r.prestrain.martensite_fraction, 0.5);  // §3.4
   EXPECT_FALSE(r.prestrain.strain.has_value());
   ASSERT_EQ(r.pi.size(), 1u);
-  EXPECT_SI(r.pi[0].kp, 3000.0);
-  EXPECT_SI(r.pi[0].ti_s, 3.8);
+  EXPECT_SI(r.pi[0].kp, 1799.0);
+  EXPECT_SI(r.pi[0].ti_s, 4.0);
 }
 
 TEST(RigValues, FingerGeometryTable47) {
@@ -421,8 +423,8 @@ TEST(RigValues, FingerGeometryTable47) {
   EXPECT_SI(r.sensors[0].resolution, 7.6e-4);  // §4.3 potentiometers, rad
   EXPECT_SI(r.sensors[1].resolution, 7.2e-4);
   ASSERT_EQ(r.pi.size(), 2u);
-  EXPECT_SI(r.pi[0].kp, 1.0);  // Table 4.8, A^2/rad
-  EXPECT_SI(r.pi[1].kp, 2.0);
+  EXPECT_SI(r.pi[0].kp, 0.1035);  // A^2/rad (Table 4.8's procedure on this rig)
+  EXPECT_SI(r.pi[1].kp, 0.346);
 }
 
 TEST(RigValues, BeamTable59) {

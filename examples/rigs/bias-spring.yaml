@@ -28,7 +28,9 @@ da:
 sensors:
   q: {resolution_mm: 0.006, noise_mm: 0.002}
 pi:
-  wire: {kp_A2_per_m: 2000, ti_s: 1.0}         # Table 3.4, used (calculated: 9400, 4.0)
+  # smactl tune --method gain-margin (gain margin 2.5, ti = tau, §3.3.1); the thesis calculated
+  # 9400 / 4.0 and used 2000 / 1.0 (Table 3.4)
+  wire: {kp_A2_per_m: 6497, ti_s: 4}
 mismatch:
   seed: 2
   ambient_offset_K: 1.0

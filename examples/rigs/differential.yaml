@@ -28,7 +28,9 @@ da:
 sensors:
   q: {resolution_mm: 0.006, noise_mm: 0.002}
 pi:
-  pair: {kp_A2_per_m: 3000, ti_s: 3.8}         # Table 3.5, used (calculated: 3400, 4.0)
+  # smactl tune --method gain-margin (gain margin 2.5, ti = tau, §3.4.2); the thesis calculated
+  # 3400 / 4.0 and used 3000 / 3.8 (Table 3.5)
+  pair: {kp_A2_per_m: 1799, ti_s: 4}
 mismatch:
   seed: 3
   ambient_offset_K: 1.0

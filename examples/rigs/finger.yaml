@@ -45,8 +45,10 @@ sensors:
   phi1: {resolution_rad: 7.6e-4, noise_rad: 2.0e-4}   # §4.3 potentiometers
   phi2: {resolution_rad: 7.2e-4, noise_rad: 2.0e-4}
 pi:
-  joint1: {kp_A2_per_rad: 1.0, ti_s: 1.0}     # Table 4.8, used (calculated: 0.14, 4.0)
-  joint2: {kp_A2_per_rad: 2.0, ti_s: 1.0}     # Table 4.8, used (calculated: 0.5, 4.0)
+  # smactl tune --method gain-margin (gain margin 2.5, ti = tau, §4.5.2); the thesis calculated
+  # 0.14 / 0.5 and used 1.0 / 2.0 with ti 1.0 (Table 4.8)
+  joint1: {kp_A2_per_rad: 0.1035, ti_s: 4}
+  joint2: {kp_A2_per_rad: 0.346, ti_s: 4}
 mismatch:
   seed: 4
   ambient_offset_K: 1.0

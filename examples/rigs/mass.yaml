@@ -26,7 +26,10 @@ da:
 sensors:
   q: {resolution_mm: 0.006, noise_mm: 0.002}   # §3.2.1: 12-bit LVDT, 6 um; noise assumed
 pi:
-  wire: {kp_A2_per_m: 800, ti_s: 1.0}          # Table 3.3, used (calculated: 72, 4.0)
+  # smactl tune --method gain-margin --rig mass: gain margin 2.5 on the transformation model of
+  # this rig's material, ti = tau (the thesis's procedure, §3.2.1). The thesis calculated 72 / 4.0
+  # for its wire and used 800 / 1.0 on the hardware (Table 3.3); 800 limit-cycles on this plant.
+  wire: {kp_A2_per_m: 36.17, ti_s: 4}
 mismatch:
   seed: 1
   ambient_offset_K: 1.0

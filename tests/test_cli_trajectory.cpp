@@ -1,0 +1,231 @@
+// End-to-end tests of `smactl trajectory` (bin/cmd_trajectory.cpp): runs the built binary
+// (SMACTL_BIN) and checks the trajectory files it writes (read back with the library), the
+// rig-dependent defaults (the mass rig's rest position q0, the finger's circle 4.12, the frame
+// sets of Table 5.10), the JSON summary and the exit codes (1 bad value, 2 usage).
+#include <smactl/models/finger.hpp>
+#include <smactl/models/plant.hpp>
+#include <smactl/models/rig.hpp>
+#include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/trajectory.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef SMACTL_BIN
+#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace tr = smactl::trajectories;
+namespace md = smactl::models;
+
+// The helpers of test_cli.cpp live in its anonymous namespace; the few needed here are repeated.
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+#define EXPECT_CONTAINS(haystack, needle) \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
+
+/// A fresh directory per test, removed when the test passes.
+class CliTrajectory : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("smactl_cli_traj_" + std::to_string(::getpid())) /
+           info->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!HasFailure()) {
+      fs::remove_all(dir_, ec);
+      fs::remove(dir_.parent_path(), ec);
+    } else {
+      std::cerr << "kept " << dir_ << " for inspection\n";
+    }
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  Result smactl(const std::string& args) {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
+                            quote(err.string()) + " < /dev/null";
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  }
+  /// `smactl trajectory <args> -o T.csv --json`, checked to succeed; returns the JSON.
+  nlohmann::json run_json(const std::string& args) {
+    const Result r = smactl("trajectory " + args + " -o " + quote(path("T.csv")) + " --json");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+    try {
+      return nlohmann::json::parse(r.out);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not JSON: " << r.out;
+      return {};
+    }
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
+  // Default offset = q0 of the mass rig at rest (model plant, no mismatch): the 1.63 kg mass
+  // stretches the martensitic wire to ~4.5 % of 178.5 mm (§3.2.2) = 8.09 mm (to 0.01 mm);
+  // amplitude 1.5 mm and period 10 s by default (§3.2.2 experiments), 2 periods at 20 Hz.
+  const md::Rig rig = md::resolve_rig("mass");
+  const auto plant = md::make_plant(rig, false);
+  double q0_m = 0;
+  plant->outputs_si({&q0_m, 1});
+  const nlohmann::json j = run_json("--shape sinusoid --rig mass");
+  EXPECT_EQ(j["shape"], "sinusoid");
+  EXPECT_EQ(j["rig"], "mass");
+  EXPECT_EQ(j["columns"], nlohmann::json::array({"q_mm"}));
+  EXPECT_EQ(j["rows"], 401);
+  EXPECT_EQ(j["duration_s"].get<double>(), 20.0);
+  EXPECT_EQ(j["rate_Hz"].get<double>(), 20.0);
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  const auto& q = t.column("q_mm");
+  std::printf("[ cli trajectory ] mass rig q0 = %.6f mm\n", q.front());
+  EXPECT_NEAR(q.front(), 1e3 * q0_m, 1e-12);  // round-trip number text
+  EXPECT_NEAR(q.front(), 8.09, 0.01);
+  EXPECT_NEAR(j["start"]["q_mm"].get<double>(), q.front(), 1e-12);
+  EXPECT_NEAR(j["max"]["q_mm"].get<double>() - j["min"]["q_mm"].get<double>(), 3.0, 1e-9);
+  EXPECT_GT(q[1], q[0]);                      // going up first
+  EXPECT_NEAR(q[50], q.front() + 1.5, 1e-9);  // t = T/4
+  EXPECT_EQ(t.metadata.at("rig"), "mass");
+  EXPECT_EQ(t.metadata.at("shape"), "sinusoid");
+  // the one-line summary
+  const Result r = smactl("trajectory --rig mass --amplitude 2 --period 20 --duration 40 -o " +
+                          quote(path("S.csv")));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "trajectory: sinusoid for rig 'mass', 801 rows over 40 s at 20 Hz");
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1);
+}
+
+TEST_F(CliTrajectory, CircleForTheFinger) {
+  // The finger rig defaults to the circle of 4.12 (T = 20 s, two periods at the rig's 20 Hz);
+  // forward kinematics (4.2) of the written joint angles gives the circle to 1e-9 m.
+  const nlohmann::json j = run_json("--rig finger");
+  EXPECT_EQ(j["shape"], "circle");
+  EXPECT_EQ(j["columns"], nlohmann::json::array({"phi1_rad", "phi2_rad", "x_mm", "y_mm"}));
+  EXPECT_EQ(j["rows"], 801);
+  EXPECT_NEAR(j["min"]["x_mm"].get<double>(), 125.0, 1e-9);
+  EXPECT_NEAR(j["max"]["y_mm"].get<double>(), 155.0, 1e-9);
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  const md::FingerGeometry g = md::resolve_rig("finger").finger->geometry;
+  double worst = 0;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const double a = 2 * std::numbers::pi * t.time_s[k] / 20.0;
+    const auto r = md::finger_tip(g, t.column("phi1_rad")[k], t.column("phi2_rad")[k]);
+    worst = std::max({worst, std::abs(r.x - (0.135 + 0.01 * std::cos(a))),
+                      std::abs(r.y - (0.145 + 0.01 * std::sin(a)))});
+  }
+  EXPECT_LT(worst, 1e-9);
+  // a joint wave for the finger: phi1 around its rest, phi2 held at its rest
+  const nlohmann::json w = run_json("--rig finger --shape sawtooth --output-column phi1_rad");
+  EXPECT_EQ(w["columns"], nlohmann::json::array({"phi1_rad", "phi2_rad"}));
+  EXPECT_NEAR(w["min"]["phi2_rad"].get<double>(), w["max"]["phi2_rad"].get<double>(), 0);
+  EXPECT_NEAR(w["max"]["phi1_rad"].get<double>() - w["min"]["phi1_rad"].get<double>(), 0.4, 1e-9);
+  // the loaded finger (4.14-4.15)
+  const nlohmann::json l = run_json("--rig finger --shape tip-load --duration 10");
+  EXPECT_EQ(l["columns"], nlohmann::json::array({"phi1_rad", "phi2_rad", "x_mm", "y_mm",
+                                                 "tip_force_x_N", "tip_force_y_N"}));
+  EXPECT_NEAR(l["max"]["tip_force_y_N"].get<double>(), 0.1422111 + 0.016, 1e-6);
+}
+
+TEST_F(CliTrajectory, FrameSaddle) {
+  // Table 5.10 saddle: beams 1, 3 follow Psi_d, beams 2, 4 its negative; §5.6 sawtooth of
+  // amplitude 0.2 1/m (default), period 5 s.
+  const nlohmann::json j =
+      run_json("--shape frame-saddle --waveform sawtooth --period 5 --duration 10 --rig frame");
+  EXPECT_EQ(j["shape"], "frame-saddle");
+  EXPECT_EQ(j["columns"], nlohmann::json::array({"curvature1_per_m", "curvature2_per_m",
+                                                 "curvature3_per_m", "curvature4_per_m"}));
+  EXPECT_NEAR(j["max"]["curvature1_per_m"].get<double>(), 0.2, 1e-12);
+  EXPECT_NEAR(j["min"]["curvature2_per_m"].get<double>(), -0.2, 1e-12);
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    EXPECT_EQ(t.values[1][k], -t.values[0][k]);
+    EXPECT_EQ(t.values[2][k], t.values[0][k]);
+    EXPECT_EQ(t.values[3][k], -t.values[0][k]);
+  }
+  EXPECT_NEAR(t.values[0][25], 0.2, 1e-12);  // sawtooth peak at T/4 = 1.25 s
+}
+
+TEST_F(CliTrajectory, BadValuesExitOneUsageErrorsExitTwo) {
+  const std::string o = " -o " + quote(path("T.csv"));
+  Result r = smactl("trajectory --shape sinusoid --period -5" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--period -5");
+  r = smactl("trajectory --rig mass --rate-Hz 0" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--rate-Hz 0");
+  r = smactl("trajectory --rig finger --shape circle --amplitude 15" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--amplitude 15");
+  EXPECT_CONTAINS(r.err, "out of reach");
+  EXPECT_CONTAINS(r.err, "at t = 0 s");
+  r = smactl("trajectory --shape circle --rig mass" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--shape circle needs a finger rig");
+  r = smactl("trajectory --shape circle --offset 3" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--offset does not apply to --shape circle");
+  r = smactl("trajectory --rig mass --output-column phi1_rad" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--output-column phi1_rad is not an output of rig 'mass'");
+  r = smactl("trajectory --shape sawtooth --rise-fraction 1.5" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, "--rise-fraction 1.5");
+  r = smactl("trajectory --rig no-such-rig" + o);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_FALSE(fs::exists(path("T.csv")));
+  // usage: unknown shape, non-number, missing -o
+  r = smactl("trajectory --shape bogus" + o);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_CONTAINS(r.err, "bogus");
+  r = smactl("trajectory --amplitude abc" + o);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = smactl("trajectory --shape sinusoid");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_CONTAINS(r.err, "--output");
+}
+
+}  // namespace
