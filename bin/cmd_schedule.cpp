@@ -2,6 +2,7 @@
 
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
+#include <smactl/optimizer/ipopt_schedule.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/schedule.hpp>
 #include <smactl/trajectories/trajectory.hpp>
@@ -26,55 +27,21 @@ struct ScheduleOptions {
   std::string trajectory, output;
   bool quasi_static = false, no_interpolation = false, json = false;
   double preparation_s = 10.0;
+  double smoothness = -1;
+  bool verbose = false;
 };
 
 op::DesiredMotion desired_motion_for(const md::Rig& rig, const tr::Trajectory& t) {
-  const auto plant = md::make_plant(rig, false);
-  op::DesiredMotion m;
-  m.time_s = t.time_s;
-  const double dt = t.sample_period_s();
-  if (std::abs(dt * rig.sample_rate_Hz - 1.0) > 1e-6) {
-    throw UserError(t.source + ": the trajectory is sampled every " + tr::format_number(dt) +
-                    " s, rig '" + rig.name + "' runs at " + tr::format_number(rig.sample_rate_Hz) +
-                    " Hz (write it with `smactl trajectory --rig " + rig.name + "`)");
+  try {
+    return op::desired_motion_from_trajectory(rig, t);
+  } catch (const std::invalid_argument& e) {
+    throw UserError(e.what());
   }
-  for (const md::OutputInfo& o : plant->outputs()) {
-    const std::string col = o.name + "_" + o.file_unit;
-    if (auto c = t.find(col)) {
-      std::vector<double> v;
-      for (double x : t.values[*c]) v.push_back(x / o.file_per_si);
-      m.outputs_si.push_back(v);
-    }
-  }
-  if (m.outputs_si.size() == plant->outputs().size()) return m;
-  // the finger's tip (x_mm, y_mm) through the inverse of 4.2
-  if (rig.type == md::RigType::finger && t.find("x_mm") && t.find("y_mm")) {
-    m.outputs_si.assign(2, {});
-    const auto& x = t.column("x_mm");
-    const auto& y = t.column("y_mm");
-    for (std::size_t k = 0; k < t.rows(); ++k) {
-      double p1 = 0, p2 = 0;
-      if (!tr::finger_joint_angles(rig.finger->geometry, x[k] * 1e-3, y[k] * 1e-3,
-                                   tr::ElbowBranch::positive, p1, p2)) {
-        throw UserError(t.source + ": at time_s " + tr::format_number(t.time_s[k]) + " the tip (" +
-                        tr::format_number(x[k]) + ", " + tr::format_number(y[k]) +
-                        ") mm is out of the finger's reach");
-      }
-      m.outputs_si[0].push_back(p1);
-      m.outputs_si[1].push_back(p2);
-    }
-    return m;
-  }
-  std::string want, have;
-  for (const md::OutputInfo& o : plant->outputs()) want += (want.empty() ? "" : ", ") + o.name + "_" + o.file_unit;
-  for (const auto& c : t.columns) have += (have.empty() ? "" : ", ") + c;
-  throw UserError(t.source + ": rig '" + rig.name + "' needs the trajectory column(s) " + want +
-                  (rig.type == md::RigType::finger ? " (or x_mm, y_mm)" : "") + "; the file has " + have);
 }
 
 void run_schedule_cmd(const ScheduleOptions& o) {
-  if (o.method != "inverse") {
-    throw UserError("--method " + o.method + ": only 'inverse' (the thesis open loop) exists so far");
+  if (o.method != "inverse" && o.method != "ipopt") {
+    throw UserError("--method " + o.method + ": expected inverse (the thesis open loop) or ipopt");
   }
   if (o.preparation_s < 0) throw UserError("--preparation-s must be >= 0, got " + tr::format_number(o.preparation_s));
   const md::Rig rig = md::resolve_rig(o.rig);
@@ -84,7 +51,24 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   io.temperature_rate = !o.quasi_static;
   io.interpolate = !o.no_interpolation;
   io.preparation_s = o.preparation_s;
-  const op::InverseResult r = op::inverse_schedule(rig, motion, io);
+  op::InverseResult r;
+  op::IpoptResult ip;
+  const bool ipopt = o.method == "ipopt";
+  if (ipopt) {
+    op::IpoptOptions opt;
+    opt.preparation_s = o.preparation_s;
+    opt.verbose = o.verbose;
+    if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
+    try {
+      ip = op::ipopt_schedule(rig, motion, opt);
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
+    r.schedule = ip.schedule;
+    r.preparation_s = ip.preparation_s;
+  } else {
+    r = op::inverse_schedule(rig, motion, io);
+  }
   tr::Schedule s = r.schedule;
   s.metadata["trajectory"] = o.trajectory;
   std::ofstream out(o.output);
@@ -105,6 +89,23 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   j["clamped_samples"] = r.clamped_samples;
   j["wrong_wire_retries"] = r.wrong_wire_retries;
   j["zeroed_samples"] = r.zeroed_samples;
+  if (ipopt) {
+    j["ipopt"] = {{"status", ip.ipopt_status},
+                  {"feasible", ip.feasible},
+                  {"converged", ip.converged},
+                  {"outer_iterations", ip.outer_iterations},
+                  {"iterations", ip.ipopt_iterations},
+                  {"wall_s", ip.wall_s},
+                  {"predicted_rms", ip.predicted_rms},
+                  {"predicted_max_abs", ip.predicted_max_abs},
+                  {"inverse_model_rms", ip.inverse_rms},
+                  {"active", {{"current_max", ip.active_current_max},
+                              {"current_zero", ip.active_current_zero},
+                              {"temperature_max", ip.active_temperature},
+                              {"heating_rate", ip.active_rate}}},
+                  {"max_temperature_C", ip.max_temperature_C},
+                  {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s}};
+  }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
     double sq = 0, mx = 0;
     int n = 0;
@@ -133,6 +134,18 @@ void run_schedule_cmd(const ScheduleOptions& o) {
               << v["max_abs"].get<double>() << "\n";
   }
   for (const auto& [k, v] : j["max_current_A"].items()) std::cout << "  max |current_" << k << "_A|: " << v.get<double>() << "\n";
+  if (ipopt) {
+    if (!ip.feasible) std::cout << "  WARNING: no schedule found that keeps every limit; the best one is written, marked feasible: NO\n";
+    std::cout << "  ipopt: " << ip.ipopt_status << (ip.converged ? " (converged)" : " (NOT converged: best schedule found)")
+              << ", " << ip.outer_iterations << " outer / " << ip.ipopt_iterations << " Ipopt iterations, "
+              << ip.wall_s << " s; predicted RMS " << ip.predicted_rms << " (thesis open loop " << ip.inverse_rms
+              << "), max " << ip.predicted_max_abs << "\n";
+    std::cout << "  active: I_max " << ip.active_current_max << ", zero current " << ip.active_current_zero
+              << ", theta_max " << ip.active_temperature << ", heating rate " << ip.active_rate
+              << " samples; max wire temperature " << ip.max_temperature_C << " C, max heating rate "
+              << ip.max_heating_rate_K_per_s << " K/s\n";
+    return;
+  }
   std::cout << "  temperature driver:";
   for (const auto& [k, v] : r.driver_statuses) std::cout << " " << k << " " << v;
   std::cout << "\n";
@@ -146,7 +159,12 @@ void run_schedule_cmd(const ScheduleOptions& o) {
 void add_schedule_commands(CLI::App& app) {
   auto o = std::make_shared<ScheduleOptions>();
   auto* s = app.add_subcommand("schedule", "Compute an open-loop current schedule for a trajectory");
-  s->add_option("--method", o->method, "inverse (the thesis open loop, eqs. 2.52-2.66)")->capture_default_str();
+  s->add_option("--method", o->method,
+                "inverse (the thesis open loop, eqs. 2.52-2.66) or ipopt (optimised over the whole trajectory)")
+      ->check(CLI::IsMember({"inverse", "ipopt"}))
+      ->capture_default_str();
+  s->add_option("--smoothness", o->smoothness, "ipopt: weight of (u_k - u_{k-1})^2, output unit^2 per A^4 (default 1e-4)");
+  s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
   s->add_option("--rig", o->rig, "Rig file or built-in rig")->capture_default_str();
   s->add_option("--trajectory", o->trajectory, "Trajectory CSV (time_s + output columns)")
       ->required()

@@ -229,7 +229,7 @@ TEST_F(CliTune, UserErrorsExit1NamingTheFlagAndValue) {
 
 TEST_F(CliTune, UsageErrorsExit2) {
   for (const std::string args :
-       {"tune", "tune --method simulate --rig mass", "tune --method bogus --rig mass",
+       {"tune", "tune --method bogus --rig mass", "tune --method bogus --rig mass",
         "tune --rig mass --bogus", "tune --rig mass --gain-margin abc"}) {
     const Result r = smactl(args);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;

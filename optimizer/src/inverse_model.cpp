@@ -2,6 +2,7 @@
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/trajectory.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -420,6 +421,54 @@ InverseResult inverse_schedule(const md::Rig& rig, const DesiredMotion& motion,
   s.metadata["material"] = rig.material.name;
   s.metadata["preparation_s"] = tr::format_number(prep);
   return res;
+}
+
+DesiredMotion desired_motion_from_trajectory(const md::Rig& rig, const tr::Trajectory& t) {
+  const auto plant = md::make_plant(rig, false);
+  DesiredMotion m;
+  m.time_s = t.time_s;
+  const double dt = t.sample_period_s();
+  if (std::abs(dt * rig.sample_rate_Hz - 1.0) > 1e-6) {
+    throw std::invalid_argument(t.source + ": the trajectory is sampled every " +
+                                tr::format_number(dt) + " s, rig '" + rig.name + "' runs at " +
+                                tr::format_number(rig.sample_rate_Hz) +
+                                " Hz (write it with `smactl trajectory --rig " + rig.name + "`)");
+  }
+  for (const md::OutputInfo& o : plant->outputs()) {
+    if (auto c = t.find(o.name + "_" + o.file_unit)) {
+      std::vector<double> v;
+      v.reserve(t.rows());
+      for (double x : t.values[*c]) v.push_back(x / o.file_per_si);
+      m.outputs_si.push_back(std::move(v));
+    }
+  }
+  if (m.outputs_si.size() == plant->outputs().size()) return m;
+  // the finger's tip (x_mm, y_mm) through the inverse of 4.2
+  if (rig.type == md::RigType::finger && t.find("x_mm") && t.find("y_mm")) {
+    m.outputs_si.assign(2, {});
+    const auto& x = t.column("x_mm");
+    const auto& y = t.column("y_mm");
+    for (std::size_t k = 0; k < t.rows(); ++k) {
+      double p1 = 0, p2 = 0;
+      if (!tr::finger_joint_angles(rig.finger->geometry, x[k] * 1e-3, y[k] * 1e-3,
+                                   tr::ElbowBranch::positive, p1, p2)) {
+        throw std::invalid_argument(t.source + ": at time_s " + tr::format_number(t.time_s[k]) +
+                                    " the tip (" + tr::format_number(x[k]) + ", " +
+                                    tr::format_number(y[k]) + ") mm is out of the finger's reach");
+      }
+      m.outputs_si[0].push_back(p1);
+      m.outputs_si[1].push_back(p2);
+    }
+    return m;
+  }
+  std::string want, have;
+  for (const md::OutputInfo& o : plant->outputs()) {
+    want += (want.empty() ? "" : ", ") + o.name + "_" + o.file_unit;
+  }
+  for (const auto& c : t.columns) have += (have.empty() ? "" : ", ") + c;
+  throw std::invalid_argument(
+      t.source + ": rig '" + rig.name + "' needs the trajectory column(s) " + want +
+      (rig.type == md::RigType::finger ? " (or x_mm, y_mm)" : "") + "; the file has " + have);
 }
 
 }  // namespace smactl::optimizer

@@ -10,6 +10,7 @@
 
 #include <smactl/models/rig.hpp>
 #include <smactl/trajectories/schedule.hpp>
+#include <smactl/trajectories/trajectory.hpp>
 
 #include <map>
 #include <string>
@@ -43,6 +44,12 @@ struct InverseResult {
   std::vector<std::vector<double>> desired_temperature_C;  ///< [wire][row] of the inverse model
   std::vector<std::string> wire_names;
 };
+
+/// A trajectory (file units) as the rig's DesiredMotion (SI): the columns of the plant's outputs,
+/// or for the finger the tip x_mm, y_mm through the inverse of 4.2 (positive elbow). Throws
+/// std::invalid_argument naming the source when the sampling or the columns do not fit.
+DesiredMotion desired_motion_from_trajectory(const models::Rig& rig,
+                                             const trajectories::Trajectory& trajectory);
 
 /// The desired outputs of the rig at rest (where a schedule starts).
 std::vector<double> rest_outputs_si(const models::Rig& rig);
