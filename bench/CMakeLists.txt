@@ -4,3 +4,11 @@ add_executable(smactl_bench_drivers bench_drivers.cpp)
 target_link_libraries(smactl_bench_drivers PRIVATE smactl::models benchmark::benchmark_main)
 add_executable(smactl_bench_plants bench_plants.cpp)
 target_link_libraries(smactl_bench_plants PRIVATE smactl::models benchmark::benchmark_main)
+add_executable(smactl_bench_identify bench_identify.cpp)
+target_link_libraries(smactl_bench_identify PRIVATE smactl::identify benchmark::benchmark_main)
+target_compile_definitions(smactl_bench_identify PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(smactl_bench_identify_thermal bench_identify_thermal.cpp)
+target_link_libraries(smactl_bench_identify_thermal PRIVATE smactl::identify smactl::models
+  benchmark::benchmark_main)
+target_compile_definitions(smactl_bench_identify_thermal PRIVATE
+  SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   smactl::cli::add_schedule_commands(app);
   smactl::cli::add_tune_commands(app);
   smactl::cli::add_trajectory_commands(app);
+  smactl::cli::add_identify_commands(app);
   std::string verb;
   if (const CLI::App* parent = unknown_verb(app, argc, argv, verb)) {
     std::cerr << "smactl: unknown command '" << verb << "'\n\n" << parent->help();
