@@ -19,6 +19,11 @@ if(SMACTL_WERROR)
 endif()
 if(SMACTL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # Eigen stops trusting glibc's 16-byte aligned malloc under ASan (__SANITIZE_ADDRESS__) and
+  # switches to its own aligned allocator, while the prebuilt libceres frees with plain free():
+  # Eigen objects crossing into Ceres (covariance, dense SVD) then fail with "free on address
+  # which was not malloc()-ed". Keep the allocation scheme libceres was built with.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

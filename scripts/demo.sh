@@ -41,4 +41,19 @@ if command -v gnuplot >/dev/null; then
     set ylabel 'wires (C)'; set xlabel 'time (s)'; plot '' using 1:5 with lines title 'top', '' using 1:8 with lines title 'bottom'; unset multiplot" \
     && echo "plot: out/beam-simulate.png"
 fi
+echo "== the chain on the default rig: trajectory -> schedule (thesis open loop, Ipopt) -> rig with PI =="
+"$smactl" trajectory --rig mass --shape sinusoid --amplitude 1.5 --offset 6 --period 10 --duration 40 -o out/mass-trajectory.csv
+"$smactl" schedule --rig mass --method inverse --trajectory out/mass-trajectory.csv -o out/mass-schedule-inverse.csv
+"$smactl" schedule --rig mass --method ipopt --trajectory out/mass-trajectory.csv -o out/mass-schedule-ipopt.csv
+"$smactl" simulate --rig mass --schedule out/mass-schedule-inverse.csv --controller pi -o out/mass-run-pi.csv
+"$smactl" simulate --rig mass --schedule out/mass-schedule-inverse.csv --controller ol+pi -o out/mass-run-inverse.csv
+"$smactl" simulate --rig mass --schedule out/mass-schedule-ipopt.csv --controller ol+pi -o out/mass-run-ipopt.csv
+if command -v gnuplot >/dev/null; then
+  gnuplot -e "set terminal pngcairo size 900,500 noenhanced; set output 'out/mass-tracking.png'; \
+    set datafile separator ','; set key autotitle columnhead; set xlabel 'time (s)'; set ylabel 'q (mm)'; \
+    plot 'out/mass-run-pi.csv' using 1:2 with lines lw 2 title 'reference', \
+         '' using 1:4 with lines title 'PI alone', \
+         'out/mass-run-inverse.csv' using 1:4 with lines title 'thesis open loop + PI', \
+         'out/mass-run-ipopt.csv' using 1:4 with lines title 'Ipopt + PI'" && echo "plot: out/mass-tracking.png"
+fi
 echo "done: results in out/"

@@ -828,7 +828,7 @@ ThermalFit fit_lumped_thermal(const std::vector<TransientLog>& logs,
     fit.model.ambient_C = x[1];
     fit.heat_transfer_W_per_m2K = x[0];
     // tau and c follow from H: report them with their (derived) sigma.
-    const ThermalParameter& h = report.parameters[0];
+    const ThermalParameter h = report.parameters[0];  // a copy: push_back below reallocates
     report.parameters.push_back(
         {"tau_s", fit.model.tau_s, fit.model.tau_s * h.sigma / h.value, h.identifiable});
     report.parameters.push_back({"c_K_per_A2", fit.model.c_K_per_A2,
