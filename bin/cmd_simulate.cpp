@@ -2,6 +2,9 @@
 
 #include <smactl/models/simulate.hpp>
 #include <smactl/runtime/closed_loop.hpp>
+#include <smactl/runtime/log_sink.hpp>
+#include <smactl/runtime/rig_config.hpp>
+#include <smactl/runtime/sim_daq.hpp>
 #include <smactl/trajectories/schedule.hpp>
 #include <smactl/trajectories/csv.hpp>
 
@@ -104,6 +107,8 @@ void run_simulate(const SimulateOptions& o) {
       {"mismatch", rig.mismatch.any() ? "yes (seed " + std::to_string(rig.mismatch.seed) + ")" : "none"}};
   runtime::TrackingStats stats;
   double preparation_s = 0;
+  std::string run_outcome;               // --schedule: the runtime loop's outcome and events
+  std::vector<std::string> run_events;
   if (!o.input.empty()) {
     const tr::CsvTable in = tr::read_csv_file(o.input);
     const md::CurrentSeries currents = read_currents(in, vr);
@@ -116,18 +121,38 @@ void run_simulate(const SimulateOptions& o) {
       throw UserError(o.schedule + ": the schedule was made for rig '" + it->second + "', not '" + rig.name + "'");
     }
     if (auto it = s.metadata.find("preparation_s"); it != s.metadata.end()) preparation_s = std::stod(it->second);
-    runtime::ClosedLoopResult res;
+    // the runtime's own loop on the sim backend in simulated time: exactly what
+    // `smactl run --daq sim` executes, so the two logs are identical (tests/test_cli_run.cpp)
+    runtime::RuntimeConfig cfg = runtime::runtime_config(vr);
+    cfg.mode = mode;
+    runtime::RunSummary summary;
+    runtime::MemoryLogSink mem;
     try {
-      res = runtime::run_schedule(vr, s, mode);
+      runtime::ScheduleData data = runtime::schedule_data(s, cfg);
+      runtime::SimDaq daq(vr);
+      daq.open();
+      runtime::SimulatedClock clock;
+      runtime::CsvLogSink csv(o.output, runtime::run_log_metadata(rig, o.schedule));
+      runtime::TeeLogSink tee(csv, mem);
+      summary = runtime::run(cfg, std::move(data), daq, clock, tee);
+      daq.close();
+      if (!csv.ok()) throw UserError(o.output + ": writing the run log failed");
     } catch (const std::invalid_argument& e) {
       throw UserError(e.what());
+    } catch (const std::runtime_error& e) {
+      throw UserError(e.what());
     }
-    log = std::move(res.log);
-    stats = res.stats;
+    log.columns = std::move(mem.columns);
+    log.rows = std::move(mem.rows);
+    log.saturated_samples = static_cast<int>(summary.saturated_ticks);
+    for (const runtime::OutputConfig& out : cfg.outputs) stats.outputs.push_back(out.name + "_" + out.file_unit);
+    run_outcome = summary.outcome;
+    run_events = mem.events;
     meta["schedule"] = o.schedule;
     meta["controller"] = runtime::to_string(mode);
   }
-  write_log(o.output, log, meta);
+  if (o.schedule.empty()) write_log(o.output, log, meta);  // --schedule: written by the runtime's log sink
+  if (log.rows.empty()) throw UserError(o.output + ": the run stopped before its first sample (" + run_outcome + ")");
 
   // summary: first/last/min/max of each true output, hottest wire
   nlohmann::ordered_json j;
@@ -153,6 +178,10 @@ void run_simulate(const SimulateOptions& o) {
     double tmax = first[ct];
     for (const auto& r : log.rows) tmax = std::max(tmax, r[ct]);
     j["wires"][w] = {{"max_temperature_C", tmax}, {"m_start", first[cm]}, {"m_end", last[cm]}};
+  }
+  if (!run_outcome.empty()) {
+    j["outcome"] = run_outcome;
+    j["events"] = run_events;
   }
   if (!stats.outputs.empty()) {
     // tracking error of the true output against the reference, after the preparation segment
@@ -203,6 +232,10 @@ void run_simulate(const SimulateOptions& o) {
       }
       std::cout << "\n";
     }
+  }
+  for (const std::string& e : run_events) std::cout << "  safety event: " << e << "\n";
+  if (!run_outcome.empty() && run_outcome != "completed") {
+    std::cout << "  warning: the runtime " << run_outcome << " (zero current from then on; `smactl run` would stop there too)\n";
   }
   if (log.saturated_samples > 0) {
     std::cout << "  warning: the DA clamped the command in " << log.saturated_samples

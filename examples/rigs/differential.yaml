@@ -38,6 +38,14 @@ mismatch:
   c_rel_sigma: 0.05
   transformation_stress_offset_MPa: 5
   prestrain_sigma: 0.001
+daq:
+  # smactl run --daq comedi: the card's channels and scaling (docs/runtime.md). The thesis does not
+  # give its wiring: these are placeholders to adapt to the lab's card, LVDT and amplifier.
+  device: /dev/comedi0
+  inputs:
+    q: {subdevice: 0, channel: 0, range: 0, aref: ground, offset_mm: 0, mm_per_V: 2.5, valid_mm: [-2, 25]}
+  outputs:
+    pair: {subdevice: 1, channel: 0, range: 0, aref: ground, offset_A: 0, A_per_V: 0.1}
 assumptions:
   - "wire length 209 mm and the 80 g block of the bias-spring rig (Table 3.5 gives neither)"
   - "tau and c as for the wire of Table 3.3"

@@ -36,6 +36,14 @@ mismatch:
   tau_scale: 1.1
   c_scale: 0.95
   transformation_stress_offset_MPa: 5
+daq:
+  # smactl run --daq comedi: the card's channels and scaling (docs/runtime.md). The thesis does not
+  # give its wiring: these are placeholders to adapt to the lab's card, LVDT and amplifier.
+  device: /dev/comedi0
+  inputs:
+    q: {subdevice: 0, channel: 0, range: 0, aref: ground, offset_mm: 0, mm_per_V: 2.5, valid_mm: [-2, 25]}
+  outputs:
+    wire: {subdevice: 1, channel: 0, range: 0, aref: ground, offset_A: 0, A_per_V: 0.1}
 assumptions:
   - "sensor noise 2 um (the thesis gives only the 6 um resolution)"
   - "max_temperature_C and max_heating_rate_K_per_s are not in the thesis"

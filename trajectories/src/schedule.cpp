@@ -22,6 +22,7 @@ Schedule parse_schedule(const std::string& text, const std::string& source) {
   Schedule s;
   s.source = source;
   s.metadata = t.metadata;
+  s.header_line = t.header_line;
   const auto fmt = t.metadata.find("format");
   if (fmt == t.metadata.end() || fmt->second != kScheduleFormat) {
     throw CsvError(source + ": expected a '# format: " + kScheduleFormat + "' line, got " +
@@ -69,6 +70,7 @@ Schedule parse_schedule(const std::string& text, const std::string& source) {
       }
     }
     s.time_s.push_back(time);
+    s.line_numbers.push_back(t.line_numbers[r]);
     for (std::size_t i = 0; i < ref_c.size(); ++i) s.ref[i].push_back(t.rows[r][ref_c[i]]);
     for (std::size_t i = 0; i < cur_c.size(); ++i) s.current_A[i].push_back(t.rows[r][cur_c[i]]);
     for (std::size_t i = 0; i < pred_c.size(); ++i) s.pred[i].push_back(t.rows[r][pred_c[i]]);

@@ -23,6 +23,8 @@ struct Schedule {
   std::vector<std::string> pred_columns;          ///< without "pred_": e.g. "q_mm", "temperature_wire_C"
   std::vector<std::vector<double>> pred;          ///< [column][row]
   std::string source;                             ///< file, for messages
+  std::vector<int> line_numbers;                  ///< 1-based file line of each row (runtime checks)
+  int header_line = 0;
 
   double sample_rate_Hz() const;  ///< from the metadata; throws if absent
   std::size_t rows() const { return time_s.size(); }

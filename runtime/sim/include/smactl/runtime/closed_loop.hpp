@@ -1,16 +1,16 @@
-// A schedule run against the simulated rig with the runtime's PI law (thesis §3.2.1): open loop
-// alone, PI alone, or open loop + PI. The log follows DESIGN.md's run-log columns.
+// A schedule run against the simulated rig with the runtime's own loop (runtime/loop.hpp) on the
+// `sim` backend in simulated time: open loop alone, PI alone, or open loop + PI (thesis §3.2.1).
+// This is the tick code `smactl run` executes on hardware; tuning and `smactl simulate` use it
+// too. The log has the run-log columns of runtime::log_columns() plus the plant's truth.
 #pragma once
 
 #include <smactl/models/simulate.hpp>
+#include <smactl/runtime/config.hpp>
+#include <smactl/runtime/loop.hpp>
 #include <smactl/runtime/pi.hpp>
 #include <smactl/trajectories/schedule.hpp>
 
 namespace smactl::runtime {
-
-enum class ControllerMode { open_loop, pi, open_loop_pi };
-const char* to_string(ControllerMode m);
-ControllerMode parse_controller_mode(const std::string& text);  ///< "ol", "pi", "ol+pi"
 
 /// PI configuration of each channel of a rig (gains from the rig file's `pi:` section).
 std::vector<PiConfig> pi_configs(const models::VirtualRig& rig);
@@ -22,13 +22,15 @@ struct TrackingStats {
 };
 
 struct ClosedLoopResult {
-  models::RunLog log;   ///< time_s, ref_*, meas_*, true_*, u_ol_*_A2, u_fb_*_A2, current_*_A, wires
+  models::RunLog log;   ///< log_columns(): time_s, ref_*, meas_*, u_ol/u_fb, current_*_A, true_*, wires
   TrackingStats stats;  ///< of the true outputs against the reference, over all samples
+  RunSummary summary;
 };
 
-/// Checks that the schedule fits the rig (channels, sample rate, reference columns) and runs it.
-/// `gains` overrides the rig's PI gains when non-empty. Throws std::invalid_argument naming the
-/// schedule and what does not fit.
+/// Checks that the schedule fits the rig and runs it from the rig's current state, as a study:
+/// every safety policy is `warn` (events are counted, nothing stops) and over-limit schedule
+/// currents are clamped. `gains` overrides the rig's PI gains when non-empty. Throws
+/// std::invalid_argument (ScheduleError) naming the schedule and what does not fit.
 ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Schedule& schedule,
                               ControllerMode mode, const std::vector<PiConfig>& gains = {});
 

@@ -1,0 +1,211 @@
+// `smactl run --rig R --schedule S --daq sim|sim-remote[:[HOST:]PORT]|comedi:/dev/comediN -o run.csv`
+// (docs/runtime.md): validates the schedule, opens the DAQ, plays the schedule through the
+// runtime loop, prints the summary. Also built into the small `smactl-run` executable, which
+// links only the runtime targets (no Ipopt, Ceres or NLopt).
+#include "commands.hpp"
+
+#include <smactl/models/virtual_rig.hpp>
+#include <smactl/runtime/comedi_daq.hpp>
+#include <smactl/runtime/fault_daq.hpp>
+#include <smactl/runtime/log_sink.hpp>
+#include <smactl/runtime/loop.hpp>
+#include <smactl/runtime/remote.hpp>
+#include <smactl/runtime/rig_config.hpp>
+#include <smactl/runtime/sim_daq.hpp>
+#include <smactl/trajectories/csv.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <iostream>
+#include <memory>
+
+namespace smactl::cli {
+
+namespace {
+
+namespace rt = smactl::runtime;
+namespace md = smactl::models;
+namespace tr = smactl::trajectories;
+
+struct RunOptions {
+  std::string rig, schedule, output, daq = "sim", pace = "simulated", controller = "ol+pi";
+  std::string schedule_current;
+  std::vector<std::string> faults;
+  double timeout_s = 0.2;
+  bool realtime = false, json = false;
+};
+
+nlohmann::ordered_json summary_json(const rt::RunSummary& s, const RunOptions& o, const std::string& rig) {
+  nlohmann::ordered_json j;
+  j["rig"] = rig;
+  j["schedule"] = o.schedule;
+  j["daq"] = o.daq;
+  j["output"] = o.output;
+  j["controller"] = o.controller;
+  j["completed"] = s.completed;
+  j["outcome"] = s.outcome;
+  j["ticks"] = s.ticks;
+  j["schedule_rows"] = s.schedule_rows;
+  for (const rt::TrackingSummary& t : s.tracking) {
+    j["tracking"][t.output] = {{"rms", t.rms}, {"max_abs", t.max_abs}, {"samples", t.samples}};
+  }
+  j["saturated_ticks"] = s.saturated_ticks;
+  j["saturated_s"] = s.saturated_s;
+  j["lateness_us"] = {{"p50", s.late_p50_us}, {"p99", s.late_p99_us}, {"max", s.late_max_us}};
+  j["overruns"] = s.overruns;
+  j["max_estimated_temperature_C"] = s.max_estimated_temperature_C;
+  j["events"] = s.events;
+  j["log_rows"] = s.log_rows - s.log_rows_lost;
+  j["log_rows_lost"] = s.log_rows_lost;
+  j["schedule_clamped_ranges"] = s.clamped.size();
+  j["realtime"] = {{"requested", s.realtime_requested}, {"granted", s.realtime_granted}};
+  j["warnings"] = s.warnings;
+  return j;
+}
+
+void run_run(const RunOptions& o) {
+  const md::Rig rig = [&] {
+    try {
+      return md::resolve_rig(o.rig);
+    } catch (const md::RigError& e) {
+      throw UserError(e.what());
+    }
+  }();
+  md::VirtualRig vr(rig);
+  rt::RuntimeConfig cfg;
+  try {
+    cfg = rt::runtime_config(vr);
+  } catch (const std::invalid_argument& e) {
+    throw UserError(e.what());
+  }
+  cfg.mode = rt::parse_controller_mode(o.controller);
+  if (!o.schedule_current.empty()) {
+    cfg.safety.schedule_current = o.schedule_current == "clamp" ? rt::SchedulePolicy::clamp : rt::SchedulePolicy::refuse;
+  }
+  // the schedule first: refused before anything touches the DAQ
+  rt::ScheduleData data;
+  try {
+    data = rt::schedule_data(tr::read_schedule_file(o.schedule), cfg);
+    rt::ScheduleData check = data;
+    rt::validate_schedule(cfg, check);
+  } catch (const tr::CsvError& e) {
+    throw UserError(e.what());
+  } catch (const rt::ScheduleError& e) {
+    throw UserError(e.what());
+  }
+
+  std::unique_ptr<rt::Daq> backend;
+  bool simulated_time = false;
+  if (o.daq == "sim") {
+    if (o.pace != "simulated" && o.pace != "realtime") {
+      throw CLI::ValidationError("--pace", "'" + o.pace + "' is not simulated or realtime");
+    }
+    backend = std::make_unique<rt::SimDaq>(vr);
+    simulated_time = o.pace == "simulated";
+  } else if (o.daq.rfind("sim-remote", 0) == 0) {
+    std::string host;
+    int port = 0;
+    try {
+      rt::parse_remote_spec(o.daq, host, port);
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
+    backend = std::make_unique<rt::RemoteDaq>(host, port, o.timeout_s);
+  } else if (o.daq.rfind("comedi", 0) == 0) {
+    try {
+      backend = std::make_unique<rt::ComediDaq>(rt::comedi_device(o.daq, cfg.daq_device));
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
+  } else {
+    throw UserError("--daq '" + o.daq + "': expected sim, sim-remote[:[HOST:]PORT] or comedi:/dev/comediN");
+  }
+  std::vector<rt::Fault> faults;
+  for (const std::string& f : o.faults) {
+    try {
+      faults.push_back(rt::parse_fault(f));
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
+  }
+  if (!faults.empty() && o.daq.rfind("comedi", 0) == 0) throw UserError("--fault: only for the sim backends");
+  std::unique_ptr<rt::Daq> faulty;
+  if (!faults.empty()) faulty = std::make_unique<rt::FaultInjectingDaq>(*backend, faults);
+  rt::Daq& daq = faulty ? *faulty : *backend;
+  if (daq.open() != rt::DaqStatus::ok) throw UserError(daq.error_message());
+
+  rt::install_stop_signals();
+  rt::SimulatedClock sim_clock;
+  rt::MonotonicClock mono;
+  rt::Clock& clock = simulated_time ? static_cast<rt::Clock&>(sim_clock) : mono;
+  rt::RunSummary s;
+  {
+    std::unique_ptr<rt::CsvLogSink> sink;
+    try {
+      sink = std::make_unique<rt::CsvLogSink>(o.output, rt::run_log_metadata(rig, o.schedule));
+    } catch (const std::runtime_error& e) {
+      daq.close();
+      throw UserError(e.what());
+    }
+    rt::RunOptions ro;
+    ro.realtime = o.realtime;
+    try {
+      s = rt::run(cfg, std::move(data), daq, clock, *sink, ro);
+    } catch (const rt::ScheduleError& e) {
+      daq.close();
+      throw UserError(e.what());
+    } catch (const std::runtime_error& e) {
+      daq.close();
+      throw UserError(e.what());
+    }
+    daq.close();
+    if (!sink->ok()) throw UserError(o.output + ": writing the run log failed");
+  }
+  for (const std::string& w : s.warnings) std::cerr << "smactl run: warning: " << w << "\n";
+  const nlohmann::ordered_json j = summary_json(s, o, rig.name);
+  if (o.json) {
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << "run: rig '" << rig.name << "' on " << o.daq << ", " << s.ticks << "/" << s.schedule_rows
+              << " ticks at " << rig.sample_rate_Hz << " Hz -> " << o.output << ": " << s.outcome << "\n";
+    for (const rt::TrackingSummary& t : s.tracking) {
+      std::cout << "  tracking error " << t.output << " (measured): RMS " << t.rms << ", max " << t.max_abs << "\n";
+    }
+    std::cout << "  saturated " << s.saturated_s << " s; lateness p50 " << s.late_p50_us << " us, p99 "
+              << s.late_p99_us << " us, max " << s.late_max_us << " us; overruns " << s.overruns << "\n";
+    std::cout << "  max estimated wire temperature " << s.max_estimated_temperature_C << " C; " << s.events
+              << " safety events (see '# event:' lines in the log)\n";
+  }
+  if (!s.completed) {
+    throw UserError("run stopped (" + s.outcome + "); zero current written to every channel; log " + o.output);
+  }
+}
+
+}  // namespace
+
+void add_run_commands(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  auto* r = app.add_subcommand("run", "Play a schedule on the rig through a DAQ backend, with PI feedback and safety");
+  r->add_option("--rig", o->rig, "Rig file or built-in rig")->required();
+  r->add_option("--schedule", o->schedule, "Schedule CSV (smactl-schedule/1)")->required()->check(CLI::ExistingFile);
+  r->add_option("--daq", o->daq, "sim | sim-remote[:[HOST:]PORT] | comedi:/dev/comediN")->capture_default_str();
+  r->add_option("--pace", o->pace, "sim backend: simulated (as fast as it computes) or realtime")
+      ->check(CLI::IsMember({"simulated", "realtime"}))
+      ->capture_default_str();
+  r->add_option("--controller", o->controller, "ol (open loop alone), pi (PI alone), ol+pi")
+      ->check(CLI::IsMember({"ol", "pi", "ol+pi"}))
+      ->capture_default_str();
+  r->add_option("--schedule-current", o->schedule_current,
+                "A schedule above the current limits: refuse or clamp (default: the rig's safety.schedule_current)")
+      ->check(CLI::IsMember({"refuse", "clamp"}));
+  r->add_option("--fault", o->faults,
+                "Inject a fault on a sim backend: read-error@TICK, write-error@TICK, stuck@TICK, jump@TICK:VALUE_SI, "
+                "stall@TICK:SECONDS ([xCOUNT] after TICK repeats it)");
+  r->add_option("--timeout-s", o->timeout_s, "sim-remote: reply timeout")->check(CLI::PositiveNumber)->capture_default_str();
+  r->add_flag("--realtime", o->realtime, "SCHED_FIFO and mlockall (warns and continues when not permitted)");
+  r->add_option("-o,--output", o->output, "Run log CSV")->required();
+  r->add_flag("--json", o->json, "Print a one-object JSON summary");
+  r->callback([o] { run_run(*o); });
+}
+
+}  // namespace smactl::cli

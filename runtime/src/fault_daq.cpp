@@ -1,0 +1,118 @@
+#include <smactl/runtime/fault_daq.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+namespace smactl::runtime {
+
+Fault parse_fault(const std::string& text) {
+  static const std::pair<const char*, FaultKind> kinds[] = {{"read-error", FaultKind::read_error},
+                                                            {"write-error", FaultKind::write_error},
+                                                            {"stuck", FaultKind::stuck},
+                                                            {"jump", FaultKind::jump},
+                                                            {"stall", FaultKind::stall}};
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("--fault '" + text + "': " + why +
+                                 " (expected KIND@TICK[xCOUNT][:VALUE], KIND one of read-error, write-error, "
+                                 "stuck, jump, stall)");
+  };
+  const auto at = text.find('@');
+  if (at == std::string::npos) throw bad("no '@TICK'");
+  Fault f;
+  bool known = false;
+  for (const auto& [name, kind] : kinds) {
+    if (text.compare(0, at, name) == 0 && std::string(name).size() == at) {
+      f.kind = kind;
+      known = true;
+    }
+  }
+  if (!known) throw bad("unknown kind '" + text.substr(0, at) + "'");
+  const char* p = text.c_str() + at + 1;
+  char* end = nullptr;
+  f.tick = std::strtoll(p, &end, 10);
+  if (end == p || f.tick < 0) throw bad("TICK must be a whole number >= 0");
+  if (*end == 'x') {
+    p = end + 1;
+    f.ticks = std::strtoll(p, &end, 10);
+    if (end == p || f.ticks < 1) throw bad("COUNT must be a whole number >= 1");
+  }
+  if (*end == ':') {
+    p = end + 1;
+    f.value = std::strtod(p, &end);
+    if (end == p) throw bad("VALUE is not a number");
+  }
+  if (*end != '\0') throw bad("unexpected '" + std::string(end) + "'");
+  if ((f.kind == FaultKind::jump || f.kind == FaultKind::stall) && f.value == 0) throw bad("needs :VALUE");
+  if (f.kind == FaultKind::stuck) f.ticks = std::numeric_limits<std::int64_t>::max() / 2;
+  return f;
+}
+
+FaultInjectingDaq::FaultInjectingDaq(Daq& inner, std::vector<Fault> faults, void (*sleep)(double))
+    : inner_(inner), faults_(std::move(faults)), sleep_(sleep) {}
+
+bool FaultInjectingDaq::active(FaultKind k, std::int64_t n, const Fault** which) const {
+  for (const Fault& f : faults_) {
+    if (f.kind == k && n >= f.tick && n < f.tick + f.ticks) {
+      if (which) *which = &f;
+      return true;
+    }
+  }
+  return false;
+}
+
+DaqStatus FaultInjectingDaq::do_open() {
+  const DaqStatus s = inner_.open();
+  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+}
+
+DaqStatus FaultInjectingDaq::do_configure(const RuntimeConfig& cfg) {
+  stuck_value_.assign(cfg.outputs.size(), 0);
+  const DaqStatus s = inner_.configure(cfg);
+  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+}
+
+DaqStatus FaultInjectingDaq::do_start() {
+  const DaqStatus s = inner_.start();
+  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+}
+
+DaqStatus FaultInjectingDaq::do_read(std::span<double> y) {
+  const std::int64_t n = reads_++;
+  const Fault* f = nullptr;
+  if (active(FaultKind::stall, n, &f)) {
+    if (sleep_) sleep_(f->value);
+    else std::this_thread::sleep_for(std::chrono::duration<double>(f->value));
+  }
+  if (active(FaultKind::read_error, n)) {
+    return fail(DaqStatus::read_error, "injected read error at tick %lld", static_cast<long long>(n));
+  }
+  const DaqStatus s = inner_.read(y);
+  if (s != DaqStatus::ok) return fail(s, "%s", inner_.error_message());
+  if (active(FaultKind::stuck, n)) {
+    if (!stuck_captured_) {
+      std::copy(y.begin(), y.end(), stuck_value_.begin());
+      stuck_captured_ = true;
+    }
+    std::copy(stuck_value_.begin(), stuck_value_.end(), y.begin());
+  }
+  if (active(FaultKind::jump, n, &f)) y[0] += f->value;
+  return DaqStatus::ok;
+}
+
+DaqStatus FaultInjectingDaq::do_write(std::span<const double> current_A, std::span<double> written_A) {
+  const std::int64_t n = writes_++;
+  if (active(FaultKind::write_error, n)) {
+    return fail(DaqStatus::write_error, "injected write error at tick %lld", static_cast<long long>(n));
+  }
+  const DaqStatus s = inner_.write(current_A, written_A);
+  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+}
+
+DaqStatus FaultInjectingDaq::do_zero() { return inner_.stop(); }
+
+void FaultInjectingDaq::do_close() { inner_.close(); }
+
+}  // namespace smactl::runtime

@@ -1,0 +1,620 @@
+#include <smactl/runtime/loop.hpp>
+#include <smactl/runtime/pi.hpp>
+#include <smactl/runtime/ring.hpp>
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <stdexcept>
+#include <thread>
+
+namespace smactl::runtime {
+
+const char* to_string(EventKind k) {
+  switch (k) {
+    case EventKind::current_limit: return "current_limit";
+    case EventKind::temperature: return "temperature";
+    case EventKind::sensor_range: return "sensor_range";
+    case EventKind::sensor_stuck: return "sensor_stuck";
+    case EventKind::sensor_jump: return "sensor_jump";
+    case EventKind::tracking_error: return "tracking_error";
+    case EventKind::overrun: return "overrun";
+    case EventKind::daq_read_error: return "daq_read_error";
+    case EventKind::daq_write_error: return "daq_write_error";
+    case EventKind::signal: return "signal";
+    case EventKind::log_overflow: return "log_overflow";
+    case EventKind::schedule_clamped: return "schedule_clamped";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr int kEventKinds = 12;
+
+std::string wire_name(const RuntimeConfig& cfg, int wire) {
+  const ChannelConfig& ch = cfg.channels[static_cast<std::size_t>(wire / 2)];
+  if (!ch.is_signed) return ch.name;
+  return ch.name + (wire % 2 == 0 ? "_pos" : "_neg");
+}
+
+bool wire_estimated(const RuntimeConfig& cfg, int wire) {
+  const ChannelConfig& ch = cfg.channels[static_cast<std::size_t>(wire / 2)];
+  if (wire % 2 == 1 && !ch.is_signed) return false;
+  const WireThermal& w = wire % 2 == 0 ? ch.positive_wire : ch.negative_wire;
+  return w.tau_s > 0 && w.c_K_per_A2 > 0;
+}
+
+volatile std::sig_atomic_t g_stop = 0;
+
+extern "C" void on_stop_signal(int sig) { g_stop = sig; }
+
+}  // namespace
+
+void install_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: blocking calls return EINTR
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+volatile std::sig_atomic_t* process_stop_flag() { return &g_stop; }
+
+std::string describe(const Event& e, const RuntimeConfig& cfg) {
+  auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.9g", v);
+    return std::string(b);
+  };
+  std::string s = "time_s=" + num(e.time_s) + " tick=" + std::to_string(e.tick) + " kind=" + to_string(e.kind);
+  const auto out_unit = [&](int o, double v, const char* what) {
+    const OutputConfig& oc = cfg.outputs[static_cast<std::size_t>(o)];
+    return std::string(" ") + what + "_" + oc.file_unit + "=" + num(v * oc.file_per_si);
+  };
+  switch (e.kind) {
+    case EventKind::current_limit:
+    case EventKind::schedule_clamped:
+      s += " channel=" + cfg.channels[static_cast<std::size_t>(e.index)].name + " value_A=" + num(e.value) +
+           " limit_A=" + num(e.limit);
+      break;
+    case EventKind::temperature:
+      s += " wire=" + wire_name(cfg, e.index) + " value_C=" + num(e.value) + " limit_C=" + num(e.limit);
+      break;
+    case EventKind::sensor_range:
+    case EventKind::sensor_jump:
+    case EventKind::tracking_error:
+      s += " output=" + cfg.outputs[static_cast<std::size_t>(e.index)].name + out_unit(e.index, e.value, "value") +
+           out_unit(e.index, e.limit, "limit");
+      break;
+    case EventKind::sensor_stuck:
+      s += " output=" + cfg.outputs[static_cast<std::size_t>(e.index)].name + " ticks=" + num(e.value) +
+           " current_change_A=" + num(e.limit);
+      break;
+    case EventKind::overrun:
+      s += " late_us=" + num(e.value) + " count=" + num(e.limit);
+      break;
+    case EventKind::daq_read_error:
+    case EventKind::daq_write_error:
+      s += " status=" + std::string(to_string(static_cast<DaqStatus>(static_cast<int>(e.value))));
+      break;
+    case EventKind::signal:
+      s += " signal=" + num(e.value);
+      break;
+    case EventKind::log_overflow:
+      s += " rows_lost=" + num(e.value);
+      break;
+  }
+  s += std::string(" action=") + to_string(e.action);
+  return s;
+}
+
+std::vector<std::string> log_columns(const RuntimeConfig& cfg, const std::vector<std::string>& diagnostics) {
+  std::vector<std::string> c = {"time_s"};
+  for (const OutputConfig& o : cfg.outputs) c.push_back("ref_" + o.name + "_" + o.file_unit);
+  for (const OutputConfig& o : cfg.outputs) c.push_back("meas_" + o.name + "_" + o.file_unit);
+  for (const ChannelConfig& ch : cfg.channels) c.push_back("u_ol_" + ch.name + "_A2");
+  for (const ChannelConfig& ch : cfg.channels) c.push_back("u_fb_" + ch.name + "_A2");
+  for (const ChannelConfig& ch : cfg.channels) c.push_back("current_" + ch.name + "_A");
+  c.push_back("late_us");
+  c.insert(c.end(), diagnostics.begin(), diagnostics.end());
+  for (int w = 0; w < 2 * static_cast<int>(cfg.channels.size()); ++w) {
+    if (wire_estimated(cfg, w)) c.push_back("est_temperature_" + wire_name(cfg, w) + "_C");
+  }
+  return c;
+}
+
+namespace {
+
+/// All state of one run, allocated before the first tick.
+class Runner {
+ public:
+  Runner(const RuntimeConfig& cfg, const ScheduleData& s, Daq& daq, Clock& clock, const RunOptions& o)
+      : cfg_(cfg), s_(s), daq_(daq), clock_(clock), opt_(o),
+        n_out_(cfg.outputs.size()), n_ch_(cfg.channels.size()),
+        diag_names_(daq.diagnostic_names()),
+        columns_(log_columns(cfg, diag_names_)),
+        width_(std::max<std::size_t>(columns_.size() + 1, 8)),
+        ring_(std::max<std::size_t>(o.ring_records, 16), width_) {
+    y_.assign(n_out_, 0);
+    y_good_.assign(n_out_, 0);
+    y_last_read_.assign(n_out_, std::nan(""));
+    ref_.assign(n_out_, 0);
+    diag_.assign(diag_names_.size(), 0);
+    u_ol_.assign(n_ch_, 0);
+    u_fb_.assign(n_ch_, 0);
+    cmd_.assign(n_ch_, 0);
+    cmd_prev_.assign(n_ch_, 0);
+    written_.assign(n_ch_, 0);
+    record_.assign(width_, 0);
+    theta_.assign(2 * n_ch_, cfg.ambient_C);
+    est_.assign(2 * n_ch_, 0);
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) est_[w] = wire_estimated(cfg, static_cast<int>(w));
+    stuck_count_.assign(n_out_, 0);
+    stuck_lo_.assign(n_out_, 0);
+    stuck_hi_.assign(n_out_, 0);
+    sq_.assign(n_out_, 0);
+    mx_.assign(n_out_, 0);
+    nt_.assign(n_out_, 0);
+    stride_ = std::max<std::size_t>({n_out_, 2 * n_ch_, 1});
+    active_.assign(kEventKinds * stride_, 0);
+    late_us_.assign(s.rows(), 0.0f);
+    const double dt = cfg.sample_period_s();
+    period_ns_ = static_cast<std::int64_t>(std::llround(dt * 1e9));
+    for (const ChannelConfig& c : cfg.channels) {
+      PiConfig p;
+      p.kp = c.kp;
+      p.ti_s = c.ti_s;
+      p.output_sign = c.output_sign;
+      p.u_max_A2 = c.max_current_A * c.max_current_A;
+      p.u_min_A2 = c.is_signed ? -p.u_max_A2 : 0.0;
+      p.dt_s = dt;
+      pi_.emplace_back(p);
+    }
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
+      const ChannelConfig& c = cfg.channels[w / 2];
+      const WireThermal& th = w % 2 == 0 ? c.positive_wire : c.negative_wire;
+      decay_.push_back(th.tau_s > 0 ? std::exp(-dt / th.tau_s) : 0.0);  // exact ZOH of 2.39
+    }
+    stop_flag_ = o.stop_flag ? o.stop_flag : process_stop_flag();
+  }
+
+  const std::vector<std::string>& columns() const { return columns_; }
+  SpscRing<double>& ring() { return ring_; }
+  std::size_t width() const { return width_; }
+
+  /// Pushes an event record (loop thread).
+  void emit(EventKind kind, int index, double value, double limit, Policy action) {
+    ++summary_.events;
+    record_[0] = 1;
+    record_[1] = tick_time_;
+    record_[2] = static_cast<double>(tick_);
+    record_[3] = static_cast<double>(static_cast<int>(kind));
+    record_[4] = index;
+    record_[5] = value;
+    record_[6] = limit;
+    record_[7] = static_cast<double>(static_cast<int>(action));
+    push();
+  }
+
+  /// A condition that lasts: an event when it starts (not every tick). Returns its policy
+  /// effect: sets hold_ / stopping_.
+  void condition(EventKind kind, int index, bool on, double value, double limit, Policy p) {
+    std::uint8_t& a = active_[static_cast<std::size_t>(kind) * stride_ + static_cast<std::size_t>(std::max(index, 0))];
+    if (!on) {
+      a = 0;
+      return;
+    }
+    if (!a) emit(kind, index, value, limit, p);
+    a = 1;
+    if (p == Policy::hold) hold_ = true;
+    if (p == Policy::stop) {
+      stopping_ = true;
+      stop_kind_ = kind;
+    }
+  }
+
+  void push() {
+    if (clock_.simulated()) {
+      while (!ring_.try_push(record_)) std::this_thread::sleep_for(std::chrono::microseconds(50));
+      return;
+    }
+    if (!ring_.try_push(record_)) ++summary_.log_rows_lost;
+  }
+
+  void pre_run_events(const std::vector<ClampedRange>& clamped) {
+    for (const ClampedRange& c : clamped) {
+      tick_ = static_cast<std::int64_t>(c.first_row);
+      tick_time_ = s_.time_s[c.first_row];
+      const double lim = cfg_.channels[static_cast<std::size_t>(c.channel)].max_current_A;
+      emit(EventKind::schedule_clamped, c.channel, c.worst_A, c.worst_A < 0 ? -lim : lim, Policy::warn);
+    }
+  }
+
+  /// One tick; false when the run must end now (the caller writes zero current).
+  bool tick(std::size_t k) {
+    tick_ = static_cast<std::int64_t>(k);
+    tick_time_ = s_.time_s[k];
+    hold_ = false;
+    const SafetyConfig& sf = cfg_.safety;
+    clock_.sleep_until_ns(t0_ns_ + static_cast<std::int64_t>(k) * period_ns_);
+    const std::int64_t late_ns = clock_.now_ns() - (t0_ns_ + static_cast<std::int64_t>(k) * period_ns_);
+    late_us_[k] = static_cast<float>(late_ns * 1e-3);
+    ++summary_.ticks;
+    if (*stop_flag_) {
+      emit(EventKind::signal, -1, *stop_flag_, 0, Policy::stop);
+      stop_kind_ = EventKind::signal;
+      return false;
+    }
+    if (late_ns >= period_ns_) {
+      ++summary_.overruns;
+      const bool beyond = summary_.overruns > sf.max_overruns;
+      if (summary_.overruns <= 20 || beyond) {
+        const Policy p = beyond && sf.overrun == Policy::stop ? Policy::stop : Policy::warn;
+        if (!beyond || !overrun_reported_) emit(EventKind::overrun, -1, late_ns * 1e-3, summary_.overruns, p);
+        if (beyond) overrun_reported_ = true;
+        if (p == Policy::stop) {
+          stop_kind_ = EventKind::overrun;
+          return false;
+        }
+      }
+    }
+
+    // read and check the sensors
+    const DaqStatus rs = daq_.read(y_);
+    if (opt_.after_read) opt_.after_read(tick_);
+    condition(EventKind::daq_read_error, 0, rs != DaqStatus::ok, static_cast<int>(rs), 0, sf.daq_error);
+    if (rs != DaqStatus::ok) std::copy(y_good_.begin(), y_good_.end(), y_.begin());  // log the last good
+    if (rs == DaqStatus::ok) {
+      if (!diag_.empty()) daq_.diagnostics(diag_);
+      bool sensor_hold = false;
+      for (std::size_t o = 0; o < n_out_; ++o) {
+        const OutputConfig& oc = cfg_.outputs[o];
+        const double v = y_[o];
+        const bool out_of_range = !(v >= oc.min_si && v <= oc.max_si);
+        condition(EventKind::sensor_range, static_cast<int>(o), out_of_range, v,
+                  v < oc.min_si ? oc.min_si : oc.max_si, sf.sensor_range);
+        const double prev = y_last_read_[o];
+        const bool jump = !std::isnan(prev) && std::abs(v - prev) > oc.max_step_si;
+        condition(EventKind::sensor_jump, static_cast<int>(o), jump, v - prev, oc.max_step_si, sf.sensor_jump);
+        // stuck: bit-identical readings while the current driving this output moved
+        double drive = 0;
+        for (std::size_t c = 0; c < n_ch_; ++c) {
+          if (cfg_.channels[c].output == static_cast<int>(o)) drive += std::abs(cmd_prev_[c]);
+        }
+        if (!std::isnan(prev) && v == prev) {
+          ++stuck_count_[o];
+          stuck_lo_[o] = std::min(stuck_lo_[o], drive);
+          stuck_hi_[o] = std::max(stuck_hi_[o], drive);
+        } else {
+          stuck_count_[o] = 1;
+          stuck_lo_[o] = stuck_hi_[o] = drive;
+        }
+        const double moved = stuck_hi_[o] - stuck_lo_[o];
+        condition(EventKind::sensor_stuck, static_cast<int>(o),
+                  stuck_count_[o] >= sf.stuck_ticks && moved >= sf.stuck_min_change_A, stuck_count_[o], moved,
+                  sf.sensor_stuck);
+        y_last_read_[o] = v;
+        if (out_of_range || jump) sensor_hold = true;
+      }
+      if (!sensor_hold && !hold_) std::copy(y_.begin(), y_.end(), y_good_.begin());
+    }
+    if (stopping_) return false;
+
+    // the schedule row and the reference checks
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      ref_[o] = s_.ref_si[o][k];
+      const double e = ref_[o] - y_good_[o];
+      const double bound = cfg_.outputs[o].max_tracking_error_si;
+      condition(EventKind::tracking_error, static_cast<int>(o), !std::isnan(ref_[o]) && std::abs(e) > bound, e,
+                bound, sf.tracking);
+    }
+    if (stopping_) return false;
+
+    // control: PI with anti-windup on u = I^2 (3.6), then I = sign(u) sqrt|u| (3.15)
+    bool saturated = false;
+    for (std::size_t c = 0; c < n_ch_; ++c) {
+      const ChannelConfig& ch = cfg_.channels[c];
+      u_ol_[c] = cfg_.mode == ControllerMode::pi ? 0.0 : input_from_current(s_.current_A[c][k]);
+      if (hold_) {
+        cmd_[c] = cmd_prev_[c];
+        continue;
+      }
+      double u = 0;
+      if (cfg_.mode == ControllerMode::open_loop) {
+        const double hi = ch.max_current_A * ch.max_current_A, lo = ch.is_signed ? -hi : 0.0;
+        u = std::clamp(u_ol_[c], lo, hi);
+        saturated |= u != u_ol_[c];
+        u_fb_[c] = 0;
+      } else {
+        u = pi_[c].update(ref_[static_cast<std::size_t>(ch.output)], y_good_[static_cast<std::size_t>(ch.output)],
+                          u_ol_[c]);
+        u_fb_[c] = pi_[c].feedback_A2();
+        saturated |= pi_[c].saturated();
+      }
+      cmd_[c] = current_from_input(u);
+    }
+    // hard clamp: the last line, whatever came before
+    for (std::size_t c = 0; c < n_ch_; ++c) {
+      const ChannelConfig& ch = cfg_.channels[c];
+      const double hi = ch.max_current_A, lo = ch.is_signed ? -hi : 0.0;
+      const bool over = !(cmd_[c] >= lo && cmd_[c] <= hi);
+      condition(EventKind::current_limit, static_cast<int>(c), over, cmd_[c], cmd_[c] < lo ? lo : hi, Policy::warn);
+      if (over) cmd_[c] = std::isnan(cmd_[c]) ? 0.0 : std::clamp(cmd_[c], lo, hi);
+    }
+    // temperature estimate one period ahead with this current (2.39, exact under ZOH)
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
+      if (!est_[w]) continue;
+      const std::size_t c = w / 2;
+      const ChannelConfig& ch = cfg_.channels[c];
+      const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
+      const double sign = w % 2 == 0 ? 1.0 : -1.0;
+      const double i_w = sign * cmd_[c] > 0 ? std::abs(cmd_[c]) : 0.0;
+      const double a = decay_[w], amb = cfg_.ambient_C;
+      double next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * i_w * i_w * (1 - a);
+      const bool hot = next > sf.max_temperature_C;
+      condition(EventKind::temperature, static_cast<int>(w), hot, next, sf.max_temperature_C, sf.temperature);
+      if (hot && sf.temperature == Policy::hold) {
+        // hold at the limit: the largest current that keeps the estimate there
+        const double room = (sf.max_temperature_C - amb - (theta_[w] - amb) * a) / (th.c_K_per_A2 * (1 - a));
+        cmd_[c] = sign * std::sqrt(std::max(room, 0.0));
+        next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * std::max(room, 0.0) * (1 - a);
+      }
+      theta_[w] = next;
+      summary_.max_estimated_temperature_C = std::max(summary_.max_estimated_temperature_C, next);
+    }
+    if (stopping_) return false;
+
+    const DaqStatus ws = daq_.write(cmd_, written_);
+    condition(EventKind::daq_write_error, 0, ws != DaqStatus::ok, static_cast<int>(ws), 0, sf.daq_error);
+    if (stopping_) return false;
+    if (saturated) ++summary_.saturated_ticks;
+
+    // log row: time, ref, meas (file units), u_ol, u_fb, current written, lateness, diagnostics,
+    // estimated temperatures
+    std::size_t i = 0;
+    record_[i++] = 0;
+    record_[i++] = s_.time_s[k];
+    for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = ref_[o] * cfg_.outputs[o].file_per_si;
+    for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = y_[o] * cfg_.outputs[o].file_per_si;
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = u_ol_[c];
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = u_fb_[c];
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = written_[c];
+    record_[i++] = late_us_[k];
+    for (double d : diag_) record_[i++] = d;
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
+      if (est_[w]) record_[i++] = theta_[w];
+    }
+    push();
+    ++summary_.log_rows;
+
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      if (std::isnan(ref_[o])) continue;
+      const double e = (ref_[o] - y_[o]) * cfg_.outputs[o].file_per_si;
+      sq_[o] += e * e;
+      mx_[o] = std::max(mx_[o], std::abs(e));
+      ++nt_[o];
+    }
+    std::copy(cmd_.begin(), cmd_.end(), cmd_prev_.begin());
+    return true;
+  }
+
+  RunSummary& summary() { return summary_; }
+  void set_start(std::int64_t t0) { t0_ns_ = t0; }
+  std::int64_t deadline(std::size_t k) const { return t0_ns_ + static_cast<std::int64_t>(k) * period_ns_; }
+  EventKind stop_kind() const { return stop_kind_; }
+
+  void finish_stats() {
+    RunSummary& r = summary_;
+    r.schedule_rows = s_.rows();
+    for (std::size_t o = 0; o < n_out_; ++o) {
+      const OutputConfig& oc = cfg_.outputs[o];
+      r.tracking.push_back({oc.name + "_" + oc.file_unit, nt_[o] ? std::sqrt(sq_[o] / nt_[o]) : 0.0, mx_[o], nt_[o]});
+    }
+    r.saturated_s = r.saturated_ticks * cfg_.sample_period_s();
+    std::vector<float> late(late_us_.begin(), late_us_.begin() + static_cast<std::ptrdiff_t>(r.ticks));
+    if (!late.empty()) {
+      std::sort(late.begin(), late.end());
+      const auto q = [&](double p) {
+        const std::size_t i = static_cast<std::size_t>(std::ceil(p * late.size())) - 1;
+        return static_cast<double>(late[std::min(i, late.size() - 1)]);
+      };
+      r.late_p50_us = q(0.5);
+      r.late_p99_us = q(0.99);
+      r.late_max_us = late.back();
+    }
+  }
+
+ private:
+  const RuntimeConfig& cfg_;
+  const ScheduleData& s_;
+  Daq& daq_;
+  Clock& clock_;
+  RunOptions opt_;
+  std::size_t n_out_, n_ch_;
+  std::vector<std::string> diag_names_, columns_;
+  std::size_t width_;
+  SpscRing<double> ring_;
+  std::vector<double> y_, y_good_, y_last_read_, ref_, diag_, u_ol_, u_fb_, cmd_, cmd_prev_, written_, record_;
+  std::vector<double> theta_, decay_, stuck_lo_, stuck_hi_, sq_, mx_;
+  std::vector<std::uint8_t> est_, active_;
+  std::vector<int> stuck_count_;
+  std::vector<std::size_t> nt_;
+  std::vector<float> late_us_;
+  std::vector<PiController> pi_;
+  std::size_t stride_ = 1;
+  std::int64_t period_ns_ = 0, t0_ns_ = 0, tick_ = 0;
+  double tick_time_ = 0;
+  bool hold_ = false, stopping_ = false, overrun_reported_ = false;
+  EventKind stop_kind_ = EventKind::signal;
+  const volatile std::sig_atomic_t* stop_flag_ = nullptr;
+  RunSummary summary_;
+};
+
+/// Drains the ring into the sink on a normal-priority thread.
+class LogThread {
+ public:
+  LogThread(SpscRing<double>& ring, LogSink& sink, const RuntimeConfig& cfg, std::size_t columns)
+      : ring_(ring), sink_(sink), cfg_(cfg), columns_(columns), rec_(ring.width()) {}
+  void start() {
+    thread_ = std::thread([this] {
+      try {
+        for (;;) {
+          const bool finishing = done_.load(std::memory_order_acquire);
+          bool any = false;
+          while (ring_.try_pop(rec_)) {
+            any = true;
+            dispatch();
+          }
+          if (finishing && !any && ring_.empty()) break;
+          if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+      } catch (...) {
+        error_ = std::current_exception();
+        // keep draining so the producer never blocks on a dead consumer
+        while (!done_.load(std::memory_order_acquire) || !ring_.empty()) {
+          if (!ring_.try_pop(rec_)) std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+      }
+    });
+  }
+  void stop() {
+    if (!thread_.joinable()) return;
+    done_.store(true, std::memory_order_release);
+    thread_.join();
+  }
+  std::exception_ptr error() const { return error_; }
+  ~LogThread() { stop(); }
+
+ private:
+  void dispatch() {
+    if (rec_[0] == 0) {
+      sink_.row(std::span<const double>(rec_).subspan(1, columns_));
+      return;
+    }
+    Event e;
+    e.time_s = rec_[1];
+    e.tick = static_cast<std::int64_t>(rec_[2]);
+    e.kind = static_cast<EventKind>(static_cast<int>(rec_[3]));
+    e.index = static_cast<int>(rec_[4]);
+    e.value = rec_[5];
+    e.limit = rec_[6];
+    e.action = static_cast<Policy>(static_cast<int>(rec_[7]));
+    sink_.event(describe(e, cfg_));
+  }
+  SpscRing<double>& ring_;
+  LogSink& sink_;
+  const RuntimeConfig& cfg_;
+  std::size_t columns_;
+  std::vector<double> rec_;
+  std::thread thread_;
+  std::atomic<bool> done_{false};
+  std::exception_ptr error_;
+};
+
+}  // namespace
+
+RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock& clock, LogSink& sink,
+               const RunOptions& options) {
+  cfg.check();
+  std::vector<ClampedRange> clamped = validate_schedule(cfg, schedule);
+  if (daq.configure(cfg) != DaqStatus::ok) {
+    throw std::runtime_error(std::string(daq.name()) + ": cannot configure: " + daq.error_message());
+  }
+  Runner runner(cfg, schedule, daq, clock, options);
+  RunSummary& sum = runner.summary();
+  sum.clamped = clamped;
+
+  std::vector<std::pair<std::string, std::string>> meta = {
+      {"daq", daq.name()},
+      {"clock", clock.simulated() ? "simulated" : "monotonic"},
+      {"controller", to_string(cfg.mode)}};
+
+  // real-time setup: the log thread is started first so that it keeps normal priority
+  LogThread logger(runner.ring(), sink, cfg, runner.columns().size());
+  bool fifo = false, locked = false;
+  if (options.realtime) {
+    sum.realtime_requested = true;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      locked = true;
+    } else {
+      sum.warnings.push_back(std::string("--realtime: mlockall failed (") + std::strerror(errno) +
+                             "): memory is not locked");
+    }
+  }
+  meta.emplace_back("realtime", !options.realtime ? "off" : "requested");
+  sink.begin(runner.columns(), meta);
+  logger.start();
+  if (options.realtime) {
+    sched_param sp{};
+    sp.sched_priority = 80;
+    const int r = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    if (r == 0) {
+      fifo = true;
+    } else {
+      sum.warnings.push_back(std::string("--realtime: SCHED_FIFO priority 80 not permitted (") + std::strerror(r) +
+                             "): running at normal priority, deadlines are not guaranteed");
+    }
+    sum.realtime_granted = fifo && locked;
+  }
+
+  std::exception_ptr failure;
+  bool stopped_early = false;
+  try {
+    if (daq.start() != DaqStatus::ok) {
+      throw std::runtime_error(std::string(daq.name()) + ": cannot start: " + daq.error_message());
+    }
+    runner.pre_run_events(clamped);
+    runner.set_start(clock.now_ns());
+    if (options.on_loop_enter) options.on_loop_enter();
+    std::size_t k = 0;
+    for (; k < schedule.rows(); ++k) {
+      if (!runner.tick(k)) {
+        stopped_early = true;
+        break;
+      }
+    }
+    // the last row's current is held for its period, then zero
+    if (!stopped_early) clock.sleep_until_ns(runner.deadline(schedule.rows()));
+    if (options.on_loop_exit) options.on_loop_exit();
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  // every exit path: zero current on every channel, then the log
+  if (daq.state() == DaqState::active) daq.stop();
+  if (fifo) {
+    sched_param sp{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+  }
+  if (locked) munlockall();
+  if (sum.log_rows_lost > 0) {
+    // reported after the loop: the ring has room again once the log thread drains it
+    Event e;
+    e.kind = EventKind::log_overflow;
+    e.value = static_cast<double>(sum.log_rows_lost);
+    e.time_s = sum.ticks ? schedule.time_s[sum.ticks - 1] : 0.0;
+    e.tick = static_cast<std::int64_t>(sum.ticks);
+    logger.stop();
+    sink.event(describe(e, cfg));
+  }
+  logger.stop();
+  sink.end();
+  if (failure) std::rethrow_exception(failure);
+  if (logger.error()) std::rethrow_exception(logger.error());
+  runner.finish_stats();
+  sum.completed = !stopped_early;
+  sum.outcome = stopped_early ? std::string("stopped: ") + to_string(runner.stop_kind()) : "completed";
+  return sum;
+}
+
+}  // namespace smactl::runtime

@@ -1,0 +1,315 @@
+// End-to-end tests of `smactl run`, `smactl rig-sim` and the small `smactl-run` executable
+// (bin/cmd_run.cpp, bin/cmd_rig_sim.cpp, runtime/): the identical-log property against
+// `smactl simulate`, sim-remote across a real process boundary at 20 Hz and 1 kHz, SIGTERM,
+// the comedi error path without a device, schedule refusal, fault injection from the command
+// line, and the link of smactl-run (no Ipopt, Ceres or NLopt). Schedules last 2-3 s.
+#include "cli_helpers.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#ifndef SMACTL_RUN_BIN
+#error "SMACTL_RUN_BIN (path of smactl-run) must be defined by the build"
+#endif
+
+namespace {
+
+using smactl::cli_test::CliTest;
+using smactl::cli_test::quote;
+using smactl::cli_test::read_text;
+using smactl::cli_test::write_text;
+namespace fs = std::filesystem;
+
+/// A hand-made schedule for the mass rig: ref at rest (8.09 mm), current 0 then a ramp.
+std::string ramp_schedule(double rate_Hz, double duration_s, const std::string& rig = "mass",
+                          double peak_A = 0.6) {
+  std::string s = "# format: smactl-schedule/1\n# rig: " + rig + "\n# sample_rate_Hz: " + std::to_string(rate_Hz) +
+                  "\ntime_s,ref_q_mm,current_wire_A\n";
+  const long n = std::lround(duration_s * rate_Hz);
+  for (long k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / rate_Hz;
+    const double i = t < 0.5 ? 0.0 : peak_A * (t - 0.5) / (duration_s - 0.5);
+    char line[96];
+    std::snprintf(line, sizeof line, "%.17g,8.09,%.17g\n", t, i);
+    s += line;
+  }
+  return s;
+}
+
+/// Lines of a log without the metadata lines that name the backend and clock.
+std::vector<std::string> data_lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("# daq:", 0) == 0 || line.rfind("# clock:", 0) == 0) continue;
+    out.push_back(line);
+  }
+  return out;
+}
+
+/// Drops the column `name` of a CSV header + rows (lines without '#').
+std::vector<std::string> without_column(const std::vector<std::string>& lines, const std::string& name) {
+  std::vector<std::string> out;
+  long drop = -1;
+  for (const std::string& l : lines) {
+    if (l.empty() || l[0] == '#') {
+      out.push_back(l);
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::stringstream ss(l);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (drop < 0) drop = std::find(cells.begin(), cells.end(), name) - cells.begin();
+    std::string joined;
+    for (long i = 0; i < static_cast<long>(cells.size()); ++i) {
+      if (i != drop) joined += (joined.empty() ? "" : ",") + cells[static_cast<std::size_t>(i)];
+    }
+    out.push_back(joined);
+  }
+  return out;
+}
+
+std::size_t data_rows(const std::string& text) {
+  std::size_t n = 0;
+  bool header = false;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      header = true;
+      continue;
+    }
+    ++n;
+  }
+  return n;
+}
+
+class CliRun : public CliTest {
+ protected:
+  smactl::cli_test::Result run_bin(const std::string& args) const {
+    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
+    const std::string cmd = quote(SMACTL_RUN_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
+                            quote(err.string()) + " < /dev/null";
+    const int status = std::system(cmd.c_str());
+    smactl::cli_test::Result r;
+    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  }
+  /// Starts `smactl-run rig-sim` in the background; returns its pid and the port it bound.
+  pid_t start_rig_sim(const std::string& rig, int& port) {
+    const std::string port_file = path("port").string();
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const std::string log = path("rig-sim.log").string();
+      freopen(log.c_str(), "w", stderr);
+      freopen("/dev/null", "w", stdout);
+      execl(SMACTL_RUN_BIN, SMACTL_RUN_BIN, "rig-sim", "--rig", rig.c_str(), "--port", "0", "--port-file",
+            port_file.c_str(), "--once", "--idle-exit-s", "30", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    for (int i = 0; i < 200 && !fs::exists(port_file); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    port = std::atoi(read_text(port_file).c_str());
+    return pid;
+  }
+  static int wait_exit(pid_t pid) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string rig_1kHz() {
+    std::string text = read_text(fs::path(SMACTL_SOURCE_DIR) / "examples/rigs/mass.yaml");
+    const std::string from = "sample_rate_Hz: 20 ";
+    text.replace(text.find(from), from.size(), "sample_rate_Hz: 1000 ");
+    text.replace(text.find("name: mass"), 10, "name: mass-1kHz");
+    // this VM is not real-time: count late ticks, do not stop for them
+    text += "safety:\n  overruns: {policy: warn}\n";
+    write_text(path("mass-1kHz.yaml"), text);
+    return path("mass-1kHz.yaml").string();
+  }
+};
+
+TEST_F(CliRun, RunOnSimInSimulatedTimeGivesTheSameLogAsSimulate) {
+  const auto t = smactl("trajectory --rig mass --shape sinusoid --amplitude 1 --offset 7 --period 4 --duration 4 -o " +
+                        qpath("t.csv"));
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const auto s = smactl("schedule --rig mass --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  // relative schedule path: both commands log it, so both run in the test directory
+  const std::string cd = "cd " + quote(dir_.string()) + " && ";
+  ASSERT_EQ(std::system((cd + quote(SMACTL_BIN) + " simulate --rig mass --schedule s.csv -o a.csv > /dev/null").c_str()), 0);
+  ASSERT_EQ(std::system((cd + quote(SMACTL_BIN) + " run --rig mass --schedule s.csv --daq sim -o b.csv > /dev/null").c_str()), 0);
+  ASSERT_EQ(std::system((cd + quote(SMACTL_RUN_BIN) + " run --rig mass --schedule s.csv -o c.csv > /dev/null").c_str()), 0);
+  const std::string a = read_text(path("a.csv")), b = read_text(path("b.csv")), c = read_text(path("c.csv"));
+  EXPECT_EQ(a, b) << "smactl simulate and smactl run --daq sim differ";
+  EXPECT_EQ(a, c) << "smactl simulate and smactl-run run differ";
+  const std::string sched = read_text(path("s.csv"));
+  EXPECT_EQ(data_rows(a), data_rows(sched));
+  EXPECT_GT(data_rows(a), 80u);  // preparation + 4 s at 20 Hz
+  EXPECT_CONTAINS(a, "# daq: sim\n# clock: simulated\n");
+}
+
+TEST_F(CliRun, SimRemoteAt20HzCompletesAndMatchesTheInProcessPlant) {
+  write_text(path("s.csv"), ramp_schedule(20, 2.0));
+  int port = 0;
+  const pid_t sim = start_rig_sim("mass", port);
+  ASSERT_GT(port, 0) << read_text(path("rig-sim.log"));
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --daq sim-remote:127.0.0.1:" +
+                         std::to_string(port) + " -o " + qpath("remote.csv") + " --json");
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(wait_exit(sim), 0) << read_text(path("rig-sim.log"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  EXPECT_EQ(j["ticks"], 40);
+  EXPECT_EQ(j["log_rows"], 40);
+  EXPECT_GE(j["lateness_us"]["max"].get<double>(), j["lateness_us"]["p99"].get<double>());
+  EXPECT_GE(wall_s, 2.0 - 0.05);  // paced by the clock: 40 periods of 50 ms (the last held one)
+  std::cout << "sim-remote 20 Hz: lateness p50 " << j["lateness_us"]["p50"] << " us, p99 " << j["lateness_us"]["p99"]
+            << " us, max " << j["lateness_us"]["max"] << " us, overruns " << j["overruns"] << "\n";
+  // lock-step: the remote plant sees exactly what the in-process one does
+  const auto l = run_bin("run --rig mass --schedule " + qpath("s.csv") + " -o " + qpath("local.csv"));
+  ASSERT_EQ(l.exit_code, 0) << l.err;
+  EXPECT_EQ(without_column(data_lines(read_text(path("remote.csv"))), "late_us"),
+            without_column(data_lines(read_text(path("local.csv"))), "late_us"));
+}
+
+TEST_F(CliRun, SimRemoteAt1kHzCompletesWithTheSummary) {
+  const std::string rig = rig_1kHz();
+  write_text(path("s.csv"), ramp_schedule(1000, 2.0, "mass-1kHz"));
+  int port = 0;
+  const pid_t sim = start_rig_sim(rig, port);
+  ASSERT_GT(port, 0) << read_text(path("rig-sim.log"));
+  const auto r = run_bin("run --rig " + quote(rig) + " --schedule " + qpath("s.csv") + " --daq sim-remote:" +
+                         std::to_string(port) + " --timeout-s 0.5 -o " + qpath("remote.csv") + " --json");
+  EXPECT_EQ(wait_exit(sim), 0) << read_text(path("rig-sim.log"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>()) << r.out;
+  EXPECT_EQ(j["ticks"], 2000);
+  EXPECT_EQ(j["log_rows"].get<long>() + j["log_rows_lost"].get<long>(), 2000);
+  for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(j["lateness_us"].contains(k));
+  EXPECT_TRUE(j["tracking"].contains("q_mm"));
+  std::cout << "sim-remote 1 kHz: lateness p50 " << j["lateness_us"]["p50"] << " us, p99 " << j["lateness_us"]["p99"]
+            << " us, max " << j["lateness_us"]["max"] << " us, overruns " << j["overruns"] << " (not a real-time machine)\n";
+}
+
+TEST_F(CliRun, SigtermEndsWithZeroCurrentAndAnIntactLog) {
+  write_text(path("s.csv"), ramp_schedule(20, 20.0));
+  const std::string out = path("run.csv").string(), sched = path("s.csv").string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    freopen(path("err.txt").c_str(), "w", stderr);
+    freopen("/dev/null", "w", stdout);
+    execl(SMACTL_RUN_BIN, SMACTL_RUN_BIN, "run", "--rig", "mass", "--schedule", sched.c_str(), "--pace", "realtime",
+          "-o", out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid), 1);
+  const std::string log = read_text(out);
+  EXPECT_CONTAINS(log, "kind=signal signal=15 action=stop");
+  const std::size_t rows = data_rows(log);
+  EXPECT_GE(rows, 5u);    // about 20 rows in 1 s at 20 Hz
+  EXPECT_LT(rows, 400u);  // stopped long before the end
+  EXPECT_EQ(log.back(), '\n');  // flushed: the last line is complete
+  EXPECT_CONTAINS(read_text(path("err.txt")), "zero current written to every channel");
+}
+
+TEST_F(CliRun, ComediWithoutADeviceFailsClearly) {
+  write_text(path("s.csv"), ramp_schedule(20, 1.0));
+  const auto r = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --daq comedi:/dev/comedi0 -o " + qpath("r.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, "comedi: cannot open /dev/comedi0");
+  EXPECT_FALSE(fs::exists(path("r.csv")));  // nothing ran, no log
+  // `--daq comedi` takes the rig file's daq.device (/dev/comedi0 in examples/rigs/mass.yaml) ...
+  const auto d = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --daq comedi -o " + qpath("r.csv"));
+  EXPECT_EQ(d.exit_code, 1);
+  EXPECT_CONTAINS(d.err, "comedi: cannot open /dev/comedi0");
+  // ... and says what it needs when the rig file has none
+  std::string text = read_text(fs::path(SMACTL_SOURCE_DIR) / "examples/rigs/mass.yaml");
+  text.erase(text.find("\ndaq:\n"), text.find("\nassumptions:") - text.find("\ndaq:\n"));
+  write_text(path("nodaq.yaml"), text);
+  const auto n = run_bin("run --rig " + qpath("nodaq.yaml") + " --schedule " + qpath("s.csv") + " --daq comedi -o " +
+                         qpath("r.csv"));
+  EXPECT_EQ(n.exit_code, 1);
+  EXPECT_CONTAINS(n.err, "expected comedi:/dev/comediN (or `comedi` with daq.device in the rig file)");
+  const auto m = smactl("run --rig mass --schedule " + qpath("s.csv") + " --daq comedi:/dev/comedi7 -o " + qpath("r.csv"));
+  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_CONTAINS(m.err, "cannot open /dev/comedi7");
+}
+
+TEST_F(CliRun, SchedulesAreRefusedWithLineAndReason) {
+  write_text(path("other.csv"), ramp_schedule(20, 1.0, "finger"));
+  const auto a = run_bin("run --rig mass --schedule " + qpath("other.csv") + " -o " + qpath("r.csv"));
+  EXPECT_EQ(a.exit_code, 1);
+  EXPECT_CONTAINS(a.err, "the schedule was made for rig 'finger', expected 'mass'");
+  // 1.5 A on row 3 (line 7): refused by default, clamped (and logged) with --schedule-current clamp
+  std::string hot = ramp_schedule(20, 1.0);
+  const std::string row = "\n0.10000000000000001,8.09,0\n";
+  ASSERT_NE(hot.find(row), std::string::npos);
+  hot.replace(hot.find(row), row.size(), "\n0.10000000000000001,8.09,1.5\n");
+  write_text(path("hot.csv"), hot);
+  const auto b = run_bin("run --rig mass --schedule " + qpath("hot.csv") + " -o " + qpath("r.csv"));
+  EXPECT_EQ(b.exit_code, 1);
+  EXPECT_CONTAINS(b.err, "hot.csv:7: current_wire_A 1.5 A exceeds the channel limit 1 A");
+  EXPECT_FALSE(fs::exists(path("r.csv")));
+  const auto c = run_bin("run --rig mass --schedule " + qpath("hot.csv") + " --controller ol --schedule-current clamp -o " +
+                         qpath("r.csv") + " --json");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const std::string log = read_text(path("r.csv"));
+  EXPECT_CONTAINS(log, "# event: time_s=0.1 tick=2 kind=schedule_clamped channel=wire value_A=1.5 limit_A=1 action=warn");
+  EXPECT_CONTAINS(log, "\n0.1,8.09,");  // row 2 is there ...
+  EXPECT_EQ(log.find(",1.5,"), std::string::npos);  // ... and 1.5 A was never written
+}
+
+TEST_F(CliRun, FaultFromTheCommandLineStopsTheRun) {
+  write_text(path("s.csv"), ramp_schedule(20, 2.0));
+  const auto r = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --fault read-error@10 -o " + qpath("r.csv") + " --json");
+  EXPECT_EQ(r.exit_code, 1);
+  const auto j = nlohmann::json::parse(r.out.substr(0, r.out.find('\n')));
+  EXPECT_EQ(j["outcome"], "stopped: daq_read_error");
+  EXPECT_EQ(j["log_rows"], 10);
+  EXPECT_CONTAINS(read_text(path("r.csv")), "# event: time_s=0.5 tick=10 kind=daq_read_error status=read error action=stop");
+  const auto bad = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --fault melt@3 -o " + qpath("r.csv"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_CONTAINS(bad.err, "--fault 'melt@3': unknown kind 'melt'");
+}
+
+TEST_F(CliRun, RealtimeFlagRunsOrWarns) {
+  write_text(path("s.csv"), ramp_schedule(20, 1.0));
+  const auto r = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --pace realtime --realtime -o " +
+                         qpath("r.csv") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["realtime"]["requested"].get<bool>());
+  if (!j["realtime"]["granted"].get<bool>()) {
+    EXPECT_CONTAINS(r.err, "--realtime:");
+  }
+  EXPECT_EQ(j["ticks"], 20);
+}
+
+TEST_F(CliRun, SmactlRunLinksNoIpoptCeresOrNlopt) {
+  const std::string cmd = "ldd " + quote(SMACTL_RUN_BIN) + " > " + qpath("ldd.txt");
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::string libs = read_text(path("ldd.txt"));
+  std::transform(libs.begin(), libs.end(), libs.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  EXPECT_CONTAINS(libs, "libyaml-cpp");  // ldd did list the libraries
+  for (const char* heavy : {"ipopt", "ceres", "nlopt", "mumps", "glog"}) {
+    EXPECT_EQ(libs.find(heavy), std::string::npos) << heavy << " in\n" << libs;
+  }
+}
+
+}  // namespace

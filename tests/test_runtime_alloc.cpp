@@ -1,0 +1,159 @@
+// No heap allocation inside the real-time loop: global operator new/delete are replaced by
+// counting versions that count only on a thread that has switched counting on; RunOptions'
+// on_loop_enter / on_loop_exit hooks switch it on for the loop thread between the first and
+// the last tick. The log thread (which formats text and allocates) is not counted: it is not
+// the loop. Its own executable, so that the replaced operators touch nothing else.
+#include <smactl/models/rig.hpp>
+#include <smactl/models/virtual_rig.hpp>
+#include <smactl/runtime/clock.hpp>
+#include <smactl/runtime/daq.hpp>
+#include <smactl/runtime/log_sink.hpp>
+#include <smactl/runtime/loop.hpp>
+#include <smactl/runtime/rig_config.hpp>
+#include <smactl/runtime/sim_daq.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+namespace {
+thread_local bool t_counting = false;
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+namespace rt = smactl::runtime;
+
+void start_counting() {
+  g_allocations = 0;
+  t_counting = true;
+}
+void stop_counting() { t_counting = false; }
+
+/// A first-order plant behind the DAQ interface; nothing in it allocates.
+class PlantDaq final : public rt::Daq {
+ public:
+  const char* name() const override { return "plant"; }
+
+ protected:
+  rt::DaqStatus do_open() override { return rt::DaqStatus::ok; }
+  rt::DaqStatus do_configure(const rt::RuntimeConfig&) override { return rt::DaqStatus::ok; }
+  rt::DaqStatus do_read(std::span<double> y) override {
+    y[0] = y_;
+    return rt::DaqStatus::ok;
+  }
+  rt::DaqStatus do_write(std::span<const double> c, std::span<double> w) override {
+    w[0] = c[0];
+    y_ = 0.9 * y_ + 0.1 * 0.01 * c[0] * std::abs(c[0]);
+    return rt::DaqStatus::ok;
+  }
+  rt::DaqStatus do_zero() override { return rt::DaqStatus::ok; }
+  void do_close() override {}
+
+ private:
+  double y_ = 0;
+};
+
+TEST(RuntimeAlloc, CountingWorks) {
+  start_counting();
+  void* p = ::operator new(16);  // an explicit call: not elided like a new-expression may be
+  stop_counting();
+  ::operator delete(p);
+  EXPECT_EQ(g_allocations.load(), 1);  // the counter sees an allocation on this thread
+}
+
+TEST(RuntimeAlloc, NoAllocationAcrossTwentyThousandTicks) {
+  rt::RuntimeConfig c;
+  c.rig_name = "plant";
+  c.sample_rate_Hz = 1000;
+  c.outputs.push_back({});
+  c.outputs[0].name = "q";
+  c.outputs[0].file_unit = "mm";
+  c.outputs[0].file_per_si = 1e3;
+  c.outputs[0].min_si = -1;
+  c.outputs[0].max_si = 1;
+  c.outputs[0].max_step_si = 0.5;
+  c.outputs[0].max_tracking_error_si = 1e-6;  // fires: events go through the ring too
+  c.channels.push_back({});
+  c.channels[0].name = "wire";
+  c.channels[0].output_sign = 1;
+  c.channels[0].kp = 50;
+  c.channels[0].ti_s = 0.2;
+  c.channels[0].positive_wire = {4.0, 250.0};
+  c.safety.tracking = rt::Policy::warn;
+  rt::ScheduleData s;
+  s.source = "mem";
+  s.format = "smactl-schedule/1";
+  s.sample_rate_Hz = 1000;
+  s.ref_si.assign(1, {});
+  s.current_A.assign(1, {});
+  for (int k = 0; k < 20000; ++k) {
+    s.time_s.push_back(k * 1e-3);
+    s.ref_si[0].push_back(k % 2000 < 1000 ? 1e-3 : 2e-3);
+    s.current_A[0].push_back(0.3);
+  }
+  PlantDaq d;
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  rt::RunOptions opt;
+  opt.on_loop_enter = start_counting;
+  opt.on_loop_exit = stop_counting;
+  const rt::RunSummary sum = rt::run(c, s, d, clock, log, opt);
+  EXPECT_TRUE(sum.completed);
+  EXPECT_EQ(sum.ticks, 20000u);
+  EXPECT_GT(sum.events, 0u);
+  EXPECT_EQ(log.rows.size(), 20000u);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+TEST(RuntimeAlloc, NoAllocationInTheLoopOnTheSimulatedMassRig) {
+  // the sim backend as well: the virtual rig's sensors, DA and plant step (2 s at 20 Hz)
+  const smactl::models::Rig rig = smactl::models::resolve_rig("mass");
+  smactl::models::VirtualRig vr(rig);
+  const rt::RuntimeConfig c = rt::runtime_config(vr);
+  rt::ScheduleData s;
+  s.source = "mem";
+  s.format = "smactl-schedule/1";
+  s.rig = "mass";
+  s.sample_rate_Hz = 20;
+  s.ref_si.assign(1, {});
+  s.current_A.assign(1, {});
+  for (int k = 0; k < 40; ++k) {
+    s.time_s.push_back(k * 0.05);
+    s.ref_si[0].push_back(8.0e-3);
+    s.current_A[0].push_back(0.4);
+  }
+  rt::SimDaq d(vr);
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  rt::RunOptions opt;
+  opt.on_loop_enter = start_counting;
+  opt.on_loop_exit = stop_counting;
+  const rt::RunSummary sum = rt::run(c, s, d, clock, log, opt);
+  EXPECT_TRUE(sum.completed);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace
