@@ -9,6 +9,7 @@ packages=(
   libcomedi-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox clang-format
+  libpng-dev
 )
 
 missing=()

@@ -30,6 +30,7 @@ limits:
   max_current_A: 1.0
   max_temperature_C: 90       # polypropylene softens above ~100 C
   max_heating_rate_K_per_s: 60
+  max_sustained_current_A: 0.7  # §6: the PP "melted at higher currents" than 0.7 A held for long (issue 5)
 da:
   resolution_A: 0.0005
 sensors:                             # §5.5.2 camera: sigma 1.7e-4 1/m per beam
@@ -48,8 +49,23 @@ mismatch:
   heat_transfer_scale: 1.1
   transformation_stress_offset_MPa: 5
   prestrain_sigma: 0.001
+camera:                       # §5.5.1-5.5.2, Figures 5.13-5.15: direct view and mirror view
+  distance_S_mm: 1730         # S, lens to the origin O (5.36)
+  lens_to_ccd_B_mm: 50        # B, lens to the CCD plane (5.36)
+  pixel_size_um: 11           # d_p (5.41)
+  image_width_px: 512         # §5.5.1: 512 x 512 pixels
+  image_height_px: 512
+  principal_point_px: [256, 256]  # assumption: optical axis at the image centre
+  frame_angle_deg: 45         # frame plane to the optical axis (5.39)
+  marker_diameter_mm: 7.0     # d_m (5.41); markers every 52.5 mm = beam.length_mm / 2
+  frame_offset_mm: 12         # assumption: near edge of the frame 12 mm from the mirror
+  frame_height_mm: 0          # assumption: frame centred on the optical axis
+  threshold_grey: 127         # §5.5.1: marker = grey 0..128 on the thesis's inverted scale
+  search_window_px: 41        # assumption: marker image (~19 px) + 11 px of motion per frame
 assumptions:
   - "the frame beams have the cantilever's cross-section (§5.5 builds the frame from such beams)"
   - "wire centres at |x| = W/4 (the thesis shows but does not dimension their position)"
   - "matrix thermal expansion neglected, as in 5.33"
   - "I_max 1 A and max_temperature_C 90 are not in the thesis"
+  - "camera: O lies on the mirror (the plane P1 + P2 = 0 that makes 5.36 exact), the frame stands perpendicular to it 12 mm away, centred on the optical axis; its clamped corner (marker 1) is the lower corner next to the mirror (Figure 5.12 is not in the text)"
+  - "camera: markers are flat discs on the frame (their images are ellipses at 45 deg); grey levels, noise and search window are not in the thesis (docs/camera.md)"
