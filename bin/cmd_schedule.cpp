@@ -28,6 +28,7 @@ struct ScheduleOptions {
   bool quasi_static = false, no_interpolation = false, json = false;
   double preparation_s = 10.0;
   double smoothness = -1;
+  double max_sustained_current_A = std::nan(""), sustained_window_s = std::nan("");
   bool verbose = false;
 };
 
@@ -59,6 +60,8 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.preparation_s = o.preparation_s;
     opt.verbose = o.verbose;
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
+    opt.max_sustained_current_A = o.max_sustained_current_A;
+    opt.sustained_window_s = o.sustained_window_s;
     try {
       ip = op::ipopt_schedule(rig, motion, opt);
     } catch (const std::invalid_argument& e) {
@@ -104,7 +107,9 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                               {"temperature_max", ip.active_temperature},
                               {"heating_rate", ip.active_rate}}},
                   {"max_temperature_C", ip.max_temperature_C},
-                  {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s}};
+                  {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
+                  {"max_sustained_current_A", ip.max_sustained_current_A},
+                  {"sustained_samples", ip.active_sustained}};
   }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
     double sq = 0, mx = 0;
@@ -143,7 +148,8 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     std::cout << "  active: I_max " << ip.active_current_max << ", zero current " << ip.active_current_zero
               << ", theta_max " << ip.active_temperature << ", heating rate " << ip.active_rate
               << " samples; max wire temperature " << ip.max_temperature_C << " C, max heating rate "
-              << ip.max_heating_rate_K_per_s << " K/s\n";
+              << ip.max_heating_rate_K_per_s << " K/s, max sustained current " << ip.max_sustained_current_A
+              << " A\n";
     return;
   }
   std::cout << "  temperature driver:";
@@ -165,6 +171,13 @@ void add_schedule_commands(CLI::App& app) {
       ->capture_default_str();
   s->add_option("--smoothness", o->smoothness, "ipopt: weight of (u_k - u_{k-1})^2, output unit^2 per A^4 (default 1e-4)");
   s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
+  s->add_option("--max-sustained-current-A", o->max_sustained_current_A,
+                "ipopt: limit on the channel's sustained RMS current (default: the rig's "
+                "limits.max_sustained_current_A, none if absent)")
+      ->check(CLI::PositiveNumber);
+  s->add_option("--sustained-window-s", o->sustained_window_s,
+                "ipopt: time constant of that exponentially weighted RMS (default: the rig's, 10 s)")
+      ->check(CLI::PositiveNumber);
   s->add_option("--rig", o->rig, "Rig file or built-in rig")->capture_default_str();
   s->add_option("--trajectory", o->trajectory, "Trajectory CSV (time_s + output columns)")
       ->required()

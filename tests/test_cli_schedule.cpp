@@ -62,9 +62,25 @@ TEST_F(CliSchedule, Errors) {
   const auto beam = smactl("trajectory --rig beam --shape sinusoid --amplitude 0.2 --period 10 --duration 2 -o " +
                            qpath("b.csv"));
   ASSERT_EQ(beam.exit_code, 0) << beam.err;
-  const auto ib = smactl("schedule --rig beam --method ipopt --trajectory " + qpath("b.csv") + " -o " + qpath("s.csv"));
-  EXPECT_EQ(ib.exit_code, 1);
-  EXPECT_CONTAINS(ib.err, "not supported yet");
+  const auto ib = smactl("schedule --rig beam --method ipopt --max-sustained-current-A -0.7 --trajectory " +
+                         qpath("b.csv") + " -o " + qpath("s.csv"));
+  EXPECT_EQ(ib.exit_code, 2);  // CLI11: not a positive number
+  EXPECT_CONTAINS(ib.err, "-0.7");
+}
+
+TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
+  const auto t = smactl("trajectory --rig beam --shape sinusoid --amplitude 0.2 --period 10 --duration 10 -o " +
+                        qpath("b.csv"));
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const auto s = smactl("schedule --rig beam --method ipopt --max-sustained-current-A 0.7 --trajectory " +
+                        qpath("b.csv") + " -o " + qpath("s.csv") + " --json");
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto j = nlohmann::json::parse(s.out);
+  EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
+  EXPECT_LE(j["ipopt"]["max_sustained_current_A"].get<double>(), 0.7 * (1 + 1e-6));
+  EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 90.0);  // examples/rigs/beam.yaml
+  const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
+  EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
 }
 
 }  // namespace

@@ -1,9 +1,12 @@
 // Optimal schedules with Ipopt: derivatives, limits, exact tracking where it is possible, an
 // infeasible request reported, and never worse than the thesis open loop it starts from.
+#include <smactl/models/beam_thermal.hpp>
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
 
 #include <gtest/gtest.h>
+
+#include <limits>
 
 #include <cmath>
 #include <cstdio>
@@ -101,9 +104,156 @@ TEST(IpoptSchedule, ReportsAnInfeasibleRequest) {
   EXPECT_NE(res.schedule.metadata.at("feasible").find("NO"), std::string::npos);
 }
 
-TEST(IpoptSchedule, RefusesTheBeamForNow) {
-  const md::Rig r = model("beam");
-  EXPECT_THROW(ipopt_schedule(r, sine(r, 0.0, 0.2, 10, 5)), std::invalid_argument);
+// ------------------------------------------------------------------------------ beam, frame
+
+md::Rig beam_model(const char* name) {
+  // the rig files' mesh (refinement 2): at refinement 1 the thesis open loop (the warm start)
+  // clamps every sample and gives zero current (noticed, left to inverse_model.cpp)
+  return model(name);
+}
+
+DesiredMotion curvature_sine(const md::Rig& r, int beams, double amplitude_per_m, double period_s,
+                             double duration_s) {
+  DesiredMotion m;
+  const double dt = 1.0 / r.sample_rate_Hz;
+  m.outputs_si.assign(beams, {});
+  const double sign[4] = {1, -1, 1, -1};  // the saddle of Table 5.10
+  for (int k = 0; k * dt <= duration_s + 1e-9; ++k) {
+    m.time_s.push_back(k * dt);
+    for (int b = 0; b < beams; ++b) {
+      m.outputs_si[b].push_back(sign[b] * amplitude_per_m * std::sin(2 * M_PI * k * dt / period_s));
+    }
+  }
+  return m;
+}
+
+TEST(IpoptSchedule, BeamThermalModesReproduceTheFem) {
+  // the NLP's wire temperatures: the modal model against the FEM (5.28) it was projected from,
+  // over 60 s of a current that switches sides (the outer loop corrects what remains)
+  const md::Rig r = beam_model("beam");
+  const double dt = 1.0 / r.sample_rate_Hz;
+  const BeamThermalModes bm = beam_thermal_modes(r, dt);
+  md::BeamThermalProperties th = r.beam->thermal;
+  th.ambient_C = r.ambient_C;
+  md::CrossSectionThermal fem(r.beam->section, th, r.beam->mesh_refinement, r.beam->thermal_step_s);
+  fem.reset(r.ambient_C);
+  const int sub = static_cast<int>(std::lround(dt / r.beam->thermal_step_s));
+  std::vector<double> z(bm.alpha.size(), 0.0);
+  double worst = 0, peak = 0;
+  for (int k = 0; k < 1200; ++k) {
+    const double I = 0.8 * std::sin(2 * M_PI * k * dt / 10.0);  // top, then bottom
+    const double it = I > 0 ? I : 0.0, ib = I < 0 ? -I : 0.0;
+    for (int s = 0; s < sub; ++s) fem.step(it, ib);
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      z[i] = bm.alpha[i] * z[i] + bm.input[i][0] * it * it + bm.input[i][1] * ib * ib;
+    }
+    for (int side = 0; side < 2; ++side) {
+      double t = bm.ambient_C;
+      for (std::size_t i = 0; i < z.size(); ++i) t += bm.output[i][side] * z[i];
+      const double exact = fem.wire_temperature_C(side == 0 ? md::BeamSide::top : md::BeamSide::bottom);
+      worst = std::max(worst, std::abs(t - exact));
+      peak = std::max(peak, exact - r.ambient_C);
+    }
+  }
+  std::printf("[ ipopt ] beam thermal modes: %zu modes, max |modal - FEM| %.3g K of a %.1f K rise\n",
+              z.size(), worst, peak);
+  EXPECT_LT(z.size(), 60u);
+  // a hundredth of a kelvin: well below what moves the curvature by the camera's 1.7e-4 1/m
+  EXPECT_LT(worst, 0.01);
+}
+
+TEST(IpoptSchedule, BeamGradientMatchesFiniteDifferences) {
+  const md::Rig r = beam_model("beam");
+  const double err = ipopt_gradient_check(r, curvature_sine(r, 1, 0.2, 10, 5));
+  std::printf("[ ipopt ] beam gradient vs central differences: max relative error %.3g\n", err);
+  EXPECT_GE(err, 0.0);
+  EXPECT_LT(err, 1e-5);
+}
+
+void expect_limits(const md::Rig& r, const IpoptResult& res, double sustained_A, double window_s) {
+  EXPECT_TRUE(res.feasible);
+  const double dt = 1.0 / r.sample_rate_Hz;
+  for (const auto& ch : res.schedule.current_A) {
+    for (double I : ch) {
+      EXPECT_LE(std::abs(I), r.limits.max_current_A);
+    }
+    EXPECT_LE(sustained_current_A(ch, dt, window_s), sustained_A * (1 + 1e-6));
+  }
+  EXPECT_LE(res.max_temperature_C, r.limits.max_temperature_C + 1e-6);
+  EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  EXPECT_LE(res.max_sustained_current_A, sustained_A * (1 + 1e-6));
+}
+
+TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
+  // issue 5: a sustained-current limit where the host would melt; the thesis open loop needs
+  // 0.38 A sustained (5 s window) for 0.35 1/m, so a 0.3 A limit is active
+  md::Rig r = beam_model("beam");
+  IpoptOptions o;
+  o.max_outer_iterations = 2;
+  o.max_sustained_current_A = 0.3;
+  o.sustained_window_s = 5.0;
+  const IpoptResult res = ipopt_schedule(r, curvature_sine(r, 1, 0.35, 10, 10), o);
+  std::printf("[ ipopt ] beam, 0.35 1/m sinusoid 10 s, sustained <= 0.3 A: predicted RMS %.4f 1/m "
+              "(thesis open loop %.4f, breaks the limit), sustained %.3f A, %d samples at it, %s\n",
+              res.predicted_rms, res.inverse_rms, res.max_sustained_current_A, res.active_sustained,
+              res.ipopt_status.c_str());
+  expect_limits(r, res, 0.3, 5.0);
+  EXPECT_GT(res.active_sustained, 0);
+  for (const auto& ch : res.schedule.current_A) {
+    // one signed channel: the sign picks the top or the bottom wires, never both
+    EXPECT_EQ(ch.size(), res.schedule.rows());
+  }
+}
+
+TEST(IpoptSchedule, BeamFollowsAFollowableCurvature) {
+  // a slow, small curvature sinusoid within every limit: the predicted error is below the
+  // camera's sigma (1.7e-4 1/m, §5.5.2)
+  const md::Rig r = beam_model("beam");
+  IpoptOptions o;
+  o.max_outer_iterations = 2;
+  const IpoptResult res = ipopt_schedule(r, curvature_sine(r, 1, 0.05, 10, 5), o);
+  std::printf("[ ipopt ] beam, slow curvature: predicted max |error| %.3g 1/m (thesis open loop RMS %.3g)\n",
+              res.predicted_max_abs, res.inverse_rms);
+  EXPECT_TRUE(res.feasible);
+  EXPECT_LT(res.predicted_max_abs, 1.7e-4);
+}
+
+TEST(IpoptSchedule, FrameKeepsEveryLimit) {
+  md::Rig r = beam_model("frame");
+  IpoptOptions o;
+  o.max_outer_iterations = 1;
+  o.max_sustained_current_A = 0.7;
+  o.max_heating_rate_K_per_s = 20;
+  const IpoptResult res = ipopt_schedule(r, curvature_sine(r, 4, 0.2, 10, 3), o);
+  std::printf("[ ipopt ] frame saddle 10 s: predicted RMS %.4g 1/m (thesis open loop %.4g), max rate %.1f K/s\n",
+              res.predicted_rms, res.inverse_rms, res.max_heating_rate_K_per_s);
+  EXPECT_EQ(res.schedule.current_A.size(), 4u);
+  expect_limits(md::Rig{r}, res, 0.7, r.limits.sustained_window_s);
+  EXPECT_LE(res.max_heating_rate_K_per_s, 20 * (1 + 1e-6));
+}
+
+TEST(IpoptSchedule, BeamReportsAnInfeasibleRequest) {
+  md::Rig r = beam_model("beam");
+  IpoptOptions o;
+  o.max_outer_iterations = 1;
+  o.max_temperature_C = 15.0;  // below ambient
+  {
+    // the temperature limit alone: Ipopt proves the request infeasible
+    IpoptOptions only_temperature = o;
+    only_temperature.max_sustained_current_A = std::numeric_limits<double>::infinity();
+    const IpoptResult res = ipopt_schedule(r, curvature_sine(r, 1, 0.2, 10, 2), only_temperature);
+    std::printf("[ ipopt ] beam infeasible request: status %s\n", res.ipopt_status.c_str());
+    EXPECT_FALSE(res.feasible);
+    EXPECT_EQ(res.ipopt_status, "Local_Infeasibility");
+    EXPECT_NE(res.schedule.metadata.at("feasible").find("NO"), std::string::npos);
+  }
+  // with the rig file's sustained-current limit on top Ipopt may stop on its iteration limit
+  // instead of proving it; the schedule is still reported and marked infeasible
+  const IpoptResult res = ipopt_schedule(r, curvature_sine(r, 1, 0.2, 10, 2), o);
+  std::printf("[ ipopt ] beam infeasible request, rig limits: status %s\n", res.ipopt_status.c_str());
+  EXPECT_FALSE(res.feasible);
+  EXPECT_NE(res.ipopt_status, "Success");
+  EXPECT_NE(res.schedule.metadata.at("feasible").find("NO"), std::string::npos);
 }
 
 }  // namespace

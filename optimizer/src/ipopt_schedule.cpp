@@ -1,7 +1,10 @@
+#include <smactl/models/beam_thermal.hpp>
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
 #include <smactl/trajectories/csv.hpp>
 
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
@@ -11,6 +14,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace smactl::optimizer {
@@ -23,6 +27,8 @@ using Ipopt::Number;
 namespace {
 
 constexpr double kInf = 1e19;  // Ipopt's infinity
+
+bool is_beam(const md::Rig& r) { return r.type == md::RigType::beam || r.type == md::RigType::frame; }
 
 /// Which coordinate of a wire is frozen at a sample: m on an elastic line, xi on a
 /// transformation side (2.20-2.21), or nothing for a slack wire.
@@ -40,8 +46,9 @@ struct BranchForce {
   double f_N = 0, df_de_N = 0, df_dtheta_N_per_K = 0;
 };
 
+/// `free_wire`: a free wire goes slack instead of pushing; an embedded one carries compression.
 BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, const BranchSpec& b,
-                            double e, double theta_C) {
+                            double e, double theta_C, bool free_wire) {
   BranchForce out;
   if (b.kind == BranchSpec::slack) return out;
   const md::CoefficientsAt<double> at = md::coefficients_at(mat.coeffs, theta_C);
@@ -57,7 +64,7 @@ BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, 
     br = md::Branch::am;  // either side: 2.34
   }
   const double p = md::strain_stress(at, s.m, s.xi).stress_Pa;
-  if (p <= 0) return out;  // slack: a wire cannot push
+  if (free_wire && p <= 0) return out;  // slack: a wire cannot push
   const md::Tangent<double> t = md::tangent(mat.coeffs, s, br);
   out.f_N = md::force_from_strain_stress(e, p, g);
   const md::ForceTangent<double> ft = md::force_tangent(t, e, out.f_N, g.a_ref_m2);
@@ -66,24 +73,24 @@ BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, 
   return out;
 }
 
-/// One channel of a rig: a degree of freedom driven by one wire or a pair.
-struct ChannelProblem {
+/// The quasi-static output of one channel at sample k as a function of its wires' temperatures,
+/// on the frozen branches.
+class OutputModel {
+ public:
+  virtual ~OutputModel() = default;
+  /// x (SI) and dx/dtheta_w for theta (one per wire of the channel).
+  virtual double equilibrium(int k, const double* theta, double* dx_dtheta) const = 0;
+};
+
+/// Wire rigs: the equilibrium of the wires' forces with the static load (implicit function
+/// theorem on R(x, theta) = sum -G f + L = 0).
+class WireOutput final : public OutputModel {
+ public:
   const md::Plant* plant = nullptr;
   int dof = 0;
-  std::vector<md::FreeWireInfo> wires;  ///< the channel's wires (1 or 2)
-  std::vector<double> sign;             ///< +1 for the positive wire, -1 for the negative one
-  int N = 0;
-  double dt = 0.05;
-  std::vector<double> t, x_d, x_other;  ///< x_d in SI; x_other: the other dof (finger)
-  double out_scale = 1;                 ///< SI -> file unit
+  std::vector<md::FreeWireInfo> wires;
   std::vector<std::vector<BranchSpec>> branch;  ///< [wire][k]
-  std::vector<std::vector<bool>> allowed;       ///< [wire][k]: may be heated over [t_k, t_k+1)
-  std::vector<double> x_guess;
-  std::vector<double> theta0;
-  double u_max = 1, theta_max = 100, rate_max = 50;
-  double smooth = 1e-4;
-  double proximal = 0;                      ///< rho of rho sum (u - u_ref)^2: a trust region
-  std::vector<std::vector<double>> u_ref;   ///< [wire][k], the linearisation point
+  std::vector<double> t, x_other, x_guess;      ///< x_other: the other dof (finger)
 
   std::array<double, 2> full_x(int k, double x) const {
     std::array<double, 2> X{0, 0};
@@ -93,9 +100,7 @@ struct ChannelProblem {
     return X;
   }
 
-  /// Quasi-static equilibrium at sample k for wire temperatures theta (one per wire): x and
-  /// dx/dtheta_w (implicit function theorem on R(x, theta) = sum -G f + L = 0).
-  double equilibrium(int k, const double* theta, double* dx_dtheta) const {
+  double equilibrium(int k, const double* theta, double* dx_dtheta) const override {
     const auto R = [&](double x, double* dR_dx, double* dR_dth) {
       double r = 0, d = 0;
       const std::array<double, 2> X = full_x(k, x);
@@ -105,7 +110,7 @@ struct ChannelProblem {
         const double l = wi.length0_m + wi.gain_m[0] * X[0] + wi.gain_m[1] * X[1];
         const double e = md::strain_from_length(l, wi.geometry);
         const double de_dx = l / (wi.geometry.l_ref_m * wi.geometry.l_ref_m) * G;
-        const BranchForce bf = force_on_branch(*wi.material, wi.geometry, branch[w][k], e, theta[w]);
+        const BranchForce bf = force_on_branch(*wi.material, wi.geometry, branch[w][k], e, theta[w], true);
         r -= G * bf.f_N;
         d -= G * bf.df_de_N * de_dx;
         if (dR_dth) dR_dth[w] = -G * bf.df_dtheta_N_per_K;
@@ -118,16 +123,20 @@ struct ChannelProblem {
       if (dR_dx) *dR_dx = d;
       return r;
     };
+    // Newton to machine precision: the objective must be smooth to rounding, or Ipopt's line
+    // search stalls on the noise of a loosely converged equilibrium (docs/ipopt.md, Speed)
     double x = x_guess[k];
     double d = 0;
     double r = R(x, &d, nullptr);
-    for (int it = 0; it < 40 && std::abs(r) > 1e-10; ++it) {
-      if (!(d < 0)) break;  // not restoring: leave it to the outer re-simulation
-      double step = -r / d;
-      const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
-      step = std::clamp(step, -cap, cap);
+    const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
+    for (int it = 0; it < 60 && r != 0; ++it) {
+      // a transformation plateau may soften (d >= 0): Newton still finds the nearby root, which
+      // is what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
+      if (d == 0 || !std::isfinite(d)) break;
+      const double step = std::clamp(-r / d, -cap, cap);
       x += step;
       r = R(x, &d, nullptr);
+      if (std::abs(step) < 1e-15 * std::max(std::abs(x), 1e-3)) break;
     }
     std::array<double, 2> dR_dth{0, 0};
     R(x, &d, dR_dth.data());
@@ -136,90 +145,243 @@ struct ChannelProblem {
   }
 };
 
-/// The channel's NLP. Variables per wire: u_0..u_{N-2} (A^2), then theta_0..theta_{N-1} (C).
+/// Beam: the moment balance 5.33, D J Psi = 2 d (f_top - f_bottom), with the embedded wires'
+/// strains from the curvature (§5.3) and their forces on frozen branches.
+class BeamOutput final : public OutputModel {
+ public:
+  const md::Material* material = nullptr;
+  md::WireGeometry geometry;  ///< l_ref 1 (strains only), the strip's area
+  double prestrain = 0, offset_m = 0, bending_stiffness_N_m2 = 0;
+  std::vector<std::vector<BranchSpec>> branch;  ///< [top, bottom][k]
+  std::vector<double> x_guess;
+
+  double equilibrium(int k, const double* theta, double* dpsi_dtheta) const override {
+    const double s0 = std::sqrt(1.0 + 2.0 * prestrain);
+    const auto R = [&](double psi, double* dR_dpsi, double* dR_dth) {
+      double r = bending_stiffness_N_m2 * psi, d = bending_stiffness_N_m2;
+      for (int w = 0; w < 2; ++w) {
+        const double off = w == 0 ? -offset_m : offset_m;  // top above the neutral axis
+        const double e = md::embedded_wire_strain(prestrain, off, psi);
+        const double de = s0 * s0 * (1.0 + off * psi) * off;  // d e / d psi (2.19)
+        const BranchForce bf = force_on_branch(*material, geometry, branch[w][k], e, theta[w], false);
+        const double sg = w == 0 ? -2.0 * offset_m : 2.0 * offset_m;
+        r += sg * bf.f_N;
+        d += sg * bf.df_de_N * de;
+        if (dR_dth) dR_dth[w] = sg * bf.df_dtheta_N_per_K;
+      }
+      if (dR_dpsi) *dR_dpsi = d;
+      return r;
+    };
+    double psi = x_guess[k];
+    double d = 0;
+    double r = R(psi, &d, nullptr);
+    for (int it = 0; it < 60 && r != 0; ++it) {  // to machine precision, as for the wires
+      if (!(d > 0)) break;  // not restoring: leave it to the outer re-simulation
+      const double step = std::clamp(-r / d, -5.0, 5.0);  // 1/m
+      psi += step;
+      r = R(psi, &d, nullptr);
+      if (std::abs(step) < 1e-15 * std::max(std::abs(psi), 1e-2)) break;
+    }
+    std::array<double, 2> dR_dth{0, 0};
+    R(psi, &d, dR_dth.data());
+    for (int w = 0; w < 2; ++w) dpsi_dtheta[w] = d != 0 ? -dR_dth[w] / d : 0.0;
+    return psi;
+  }
+};
+
+/// A channel's wire temperatures as a linear system at the sample period:
+/// z_{k+1} = alpha .* z_k + B u_k, theta_{w,k} = offset_{w,k} + sum_i C[i][w] z_{i,k}.
+struct ThermalModel {
+  std::vector<double> alpha;                ///< [state]
+  std::vector<std::array<double, 2>> B, C;  ///< [state][wire]
+  std::vector<double> z0;                   ///< [state]
+  int states() const { return static_cast<int>(alpha.size()); }
+  /// theta without offset under u ([wire][k], A^2), N samples.
+  std::vector<std::vector<double>> simulate(const std::vector<std::vector<double>>& u, int N) const {
+    const int W = static_cast<int>(u.size());
+    std::vector<std::vector<double>> th(W, std::vector<double>(N, 0.0));
+    std::vector<double> z = z0;
+    for (int k = 0; k < N; ++k) {
+      for (int w = 0; w < W; ++w) {
+        for (int i = 0; i < states(); ++i) th[w][k] += C[i][w] * z[i];
+      }
+      for (int i = 0; i < states(); ++i) {
+        double in = 0;
+        for (int w = 0; w < W; ++w) in += B[i][w] * u[w][k];
+        z[i] = alpha[i] * z[i] + in;
+      }
+    }
+    return th;
+  }
+};
+
+/// One channel of a rig: a degree of freedom (or a beam) driven by one wire or a pair.
+struct ChannelProblem {
+  const OutputModel* output = nullptr;
+  int W = 1;  ///< wires of the channel (1 or 2)
+  int N = 0;
+  double dt = 0.05;
+  std::vector<double> x_d;                      ///< SI
+  double out_scale = 1;                         ///< SI -> file unit
+  std::vector<std::vector<bool>> allowed;       ///< [wire][k]: may be heated over [t_k, t_k+1)
+  ThermalModel thermal;
+  std::vector<std::vector<double>> offset;      ///< [wire][k], deg C
+  double u_max = 1, theta_max = 100, rate_max = 50;
+  double sustained_u_max = kInf, sustained_a = 0;  ///< s_{k+1} = a s_k + (1 - a) sum_w u_w,k
+  double smooth = 1e-4;
+  bool exact_hessian = true;  ///< false: Gauss-Newton
+  double proximal = 0;                      ///< rho of rho sum (u - u_ref)^2: a trust region
+  std::vector<std::vector<double>> u_ref;   ///< [wire][k], the linearisation point
+  bool sustained() const { return sustained_u_max < kInf; }
+};
+
+/// Primal-dual point of a solve, kept to warm-start the next outer iteration.
+struct WarmStart {
+  std::vector<double> x, z_L, z_U, lambda;
+};
+
+/// The channel's NLP. Variables: u[w][0..N-2] (A^2), z[i][0..N-1], theta[w][0..N-1] (C), and
+/// with a sustained-current limit s[0..N-1] (A^2). Constraints: the thermal recursion, the
+/// temperature outputs, the heating rate, the sustained-current filter. All linear: the
+/// nonlinearity is in the objective only, through x_k(theta_k).
 class ChannelNlp : public Ipopt::TNLP {
  public:
-  explicit ChannelNlp(const ChannelProblem& p, const std::vector<std::vector<double>>& u0)
-      : p_(p), u0_(u0) {
-    W_ = static_cast<int>(p.wires.size());
-    per_ = 2 * p.N - 1;
+  ChannelNlp(const ChannelProblem& p, const std::vector<std::vector<double>>& u0, const WarmStart* warm)
+      : p_(p), u0_(u0), warm_(warm) {
+    M_ = p.thermal.states();
     x_.assign(p.N, 0.0);
-    dx_.assign(W_, std::vector<double>(p.N, 0.0));
+    dx_.assign(p.W, std::vector<double>(p.N, 0.0));
   }
   std::vector<std::vector<double>> u_solution;
+  WarmStart solution;
   std::string status = "not solved";
   int iterations = 0;
 
-  int u_index(int w, int k) const { return w * per_ + k; }
-  int th_index(int w, int k) const { return w * per_ + (p_.N - 1) + k; }
+  int u_index(int w, int k) const { return w * (p_.N - 1) + k; }
+  int z_index(int i, int k) const { return p_.W * (p_.N - 1) + i * p_.N + k; }
+  int th_index(int w, int k) const { return p_.W * (p_.N - 1) + M_ * p_.N + w * p_.N + k; }
+  int s_index(int k) const { return p_.W * (p_.N - 1) + (M_ + p_.W) * p_.N + k; }
+  int n_vars() const { return p_.W * (p_.N - 1) + (M_ + p_.W) * p_.N + (p_.sustained() ? p_.N : 0); }
+  // constraint rows
+  int rec_row(int i, int k) const { return i * (p_.N - 1) + k; }
+  int out_row(int w, int k) const { return M_ * (p_.N - 1) + w * p_.N + k; }
+  int rate_row(int w, int k) const { return M_ * (p_.N - 1) + p_.W * p_.N + w * (p_.N - 1) + k; }
+  int sus_row(int k) const { return M_ * (p_.N - 1) + p_.W * p_.N + p_.W * (p_.N - 1) + k; }
+  int n_rows() const {
+    return M_ * (p_.N - 1) + p_.W * p_.N + p_.W * (p_.N - 1) + (p_.sustained() ? p_.N - 1 : 0);
+  }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
-    const int N = p_.N;
-    n = W_ * per_;
-    m = W_ * 2 * (N - 1);
-    nnz_jac = W_ * (3 * (N - 1) + 2 * (N - 1));
+    const int N = p_.N, W = p_.W;
+    n = n_vars();
+    m = n_rows();
+    nnz_jac = M_ * (N - 1) * (2 + W) + W * N * (1 + M_) + W * (N - 1) * 2 +
+              (p_.sustained() ? (N - 1) * (2 + W) : 0);
     // Hessian: theta blocks (lower triangle of W x W per k >= 1) + u smoothness (diag + sub)
-    nnz_h = (N - 1) * (W_ * (W_ + 1) / 2) + W_ * ((N - 1) + (N - 2));
+    nnz_h = (N - 1) * (W * (W + 1) / 2) + W * ((N - 1) + (N - 2));
     style = TNLP::C_STYLE;
     return true;
   }
 
   bool get_bounds_info(Index, Number* xl, Number* xu, Index, Number* gl, Number* gu) override {
     const int N = p_.N;
-    for (int w = 0; w < W_; ++w) {
+    for (int w = 0; w < p_.W; ++w) {
       for (int k = 0; k < N - 1; ++k) {
         xl[u_index(w, k)] = 0.0;
         xu[u_index(w, k)] = p_.allowed[w][k] ? p_.u_max : 0.0;
       }
       for (int k = 0; k < N; ++k) {
-        xl[th_index(w, k)] = k == 0 ? p_.theta0[w] : -kInf;
-        xu[th_index(w, k)] = k == 0 ? p_.theta0[w] : p_.theta_max;
+        xl[th_index(w, k)] = -kInf;
+        xu[th_index(w, k)] = k == 0 ? kInf : p_.theta_max;  // theta_0 is where the rig is
       }
-      const md::LumpedThermal& th = p_.wires[w].thermal;
-      const double a = std::exp(-p_.dt / th.tau_s);
+    }
+    for (int i = 0; i < M_; ++i) {
+      for (int k = 0; k < N; ++k) {
+        xl[z_index(i, k)] = k == 0 ? p_.thermal.z0[i] : -kInf;
+        xu[z_index(i, k)] = k == 0 ? p_.thermal.z0[i] : kInf;
+      }
+      for (int k = 0; k < N - 1; ++k) gl[rec_row(i, k)] = gu[rec_row(i, k)] = 0.0;
+    }
+    for (int w = 0; w < p_.W; ++w) {
+      for (int k = 0; k < N; ++k) gl[out_row(w, k)] = gu[out_row(w, k)] = p_.offset[w][k];
       for (int k = 0; k < N - 1; ++k) {
-        const int r = w * 2 * (N - 1) + k;
-        gl[r] = gu[r] = (1 - a) * th.ambient_C;  // theta_{k+1} - a theta_k - (1-a) c u_k (2.39)
-        const int s = w * 2 * (N - 1) + (N - 1) + k;
-        gl[s] = -kInf;
-        gu[s] = p_.rate_max * p_.dt;  // heating rate
+        gl[rate_row(w, k)] = -kInf;
+        gu[rate_row(w, k)] = p_.rate_max * p_.dt;
       }
+    }
+    if (p_.sustained()) {
+      for (int k = 0; k < N; ++k) {
+        xl[s_index(k)] = k == 0 ? 0.0 : -kInf;
+        xu[s_index(k)] = k == 0 ? 0.0 : p_.sustained_u_max;
+      }
+      for (int k = 0; k < N - 1; ++k) gl[sus_row(k)] = gu[sus_row(k)] = 0.0;
     }
     return true;
   }
 
-  bool get_starting_point(Index, bool, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U,
+                          Index m, bool init_lambda, Number* lambda) override {
+    if (warm_ && static_cast<Index>(warm_->x.size()) == n) {
+      if (init_z) {
+        std::copy(warm_->z_L.begin(), warm_->z_L.end(), z_L);
+        std::copy(warm_->z_U.begin(), warm_->z_U.end(), z_U);
+      }
+      if (init_lambda && static_cast<Index>(warm_->lambda.size()) == m) {
+        std::copy(warm_->lambda.begin(), warm_->lambda.end(), lambda);
+      }
+    } else if (init_z || init_lambda) {
+      return false;
+    }
+    if (!init_x) return true;
+    // primal: the accepted schedule and its exact thermal response (not the previous solve's x)
     const int N = p_.N;
-    for (int w = 0; w < W_; ++w) {
-      const md::LumpedThermal& th = p_.wires[w].thermal;
-      double theta = p_.theta0[w];
-      for (int k = 0; k < N; ++k) {
-        x[th_index(w, k)] = theta;
-        if (k < N - 1) {
-          const double u = std::clamp(u0_[w][k], 0.0, p_.allowed[w][k] ? p_.u_max : 0.0);
-          x[u_index(w, k)] = u;
-          theta = th.step(theta, std::sqrt(u), p_.dt);
-        }
+    std::vector<std::vector<double>> u(p_.W, std::vector<double>(N, 0.0));
+    for (int w = 0; w < p_.W; ++w) {
+      for (int k = 0; k < N - 1; ++k) {
+        u[w][k] = std::clamp(u0_[w][k], 0.0, p_.allowed[w][k] ? p_.u_max : 0.0);
+        x[u_index(w, k)] = u[w][k];
+      }
+    }
+    std::vector<double> z = p_.thermal.z0;
+    double s = 0;
+    for (int k = 0; k < N; ++k) {
+      for (int w = 0; w < p_.W; ++w) {
+        double th = p_.offset[w][k];
+        for (int i = 0; i < M_; ++i) th += p_.thermal.C[i][w] * z[i];
+        x[th_index(w, k)] = th;
+      }
+      for (int i = 0; i < M_; ++i) {
+        x[z_index(i, k)] = z[i];
+        double in = 0;
+        for (int w = 0; w < p_.W; ++w) in += p_.thermal.B[i][w] * u[w][k];
+        z[i] = p_.thermal.alpha[i] * z[i] + in;
+      }
+      if (p_.sustained()) {
+        x[s_index(k)] = s;
+        double uk = 0;
+        for (int w = 0; w < p_.W; ++w) uk += u[w][k];
+        s = p_.sustained_a * s + (1 - p_.sustained_a) * uk;
       }
     }
     return true;
   }
 
   void evaluate(const Number* x) {
+    stale_ = false;
     std::array<double, 2> th{0, 0}, d{0, 0};
     for (int k = 0; k < p_.N; ++k) {
-      for (int w = 0; w < W_; ++w) th[w] = x[th_index(w, k)];
-      x_[k] = p_.equilibrium(k, th.data(), d.data());
-      for (int w = 0; w < W_; ++w) dx_[w][k] = d[w];
+      for (int w = 0; w < p_.W; ++w) th[w] = x[th_index(w, k)];
+      x_[k] = p_.output->equilibrium(k, th.data(), d.data());
+      for (int w = 0; w < p_.W; ++w) dx_[w][k] = d[w];
     }
   }
 
   bool eval_f(Index, const Number* x, bool new_x, Number& f) override {
-    if (new_x) evaluate(x);
+    if (new_x || stale_) evaluate(x);
     f = 0;
     const double s2 = p_.out_scale * p_.out_scale;
     for (int k = 1; k < p_.N; ++k) f += s2 * (x_[k] - p_.x_d[k]) * (x_[k] - p_.x_d[k]);
-    for (int w = 0; w < W_; ++w) {
+    for (int w = 0; w < p_.W; ++w) {
       for (int k = 1; k < p_.N - 1; ++k) {
         const double du = x[u_index(w, k)] - x[u_index(w, k - 1)];
         f += p_.smooth * du * du;
@@ -233,13 +395,13 @@ class ChannelNlp : public Ipopt::TNLP {
   }
 
   bool eval_grad_f(Index n, const Number* x, bool new_x, Number* g) override {
-    if (new_x) evaluate(x);
+    if (new_x || stale_) evaluate(x);
     std::fill(g, g + n, 0.0);
     const double s2 = p_.out_scale * p_.out_scale;
     for (int k = 1; k < p_.N; ++k) {
-      for (int w = 0; w < W_; ++w) g[th_index(w, k)] = 2 * s2 * (x_[k] - p_.x_d[k]) * dx_[w][k];
+      for (int w = 0; w < p_.W; ++w) g[th_index(w, k)] = 2 * s2 * (x_[k] - p_.x_d[k]) * dx_[w][k];
     }
-    for (int w = 0; w < W_; ++w) {
+    for (int w = 0; w < p_.W; ++w) {
       for (int k = 1; k < p_.N - 1; ++k) {
         const double du = x[u_index(w, k)] - x[u_index(w, k - 1)];
         g[u_index(w, k)] += 2 * p_.smooth * du;
@@ -250,70 +412,108 @@ class ChannelNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+  // Ipopt passes new_x = true to whichever callback sees a point first, often eval_g: the
+  // equilibria cached by evaluate() are then stale for eval_f at the same point.
+  bool eval_g(Index, const Number* x, bool new_x, Index, Number* g) override {
+    if (new_x) stale_ = true;
     const int N = p_.N;
-    for (int w = 0; w < W_; ++w) {
-      const md::LumpedThermal& th = p_.wires[w].thermal;
-      const double a = std::exp(-p_.dt / th.tau_s);
+    const ThermalModel& T = p_.thermal;
+    for (int i = 0; i < M_; ++i) {
       for (int k = 0; k < N - 1; ++k) {
-        g[w * 2 * (N - 1) + k] = x[th_index(w, k + 1)] - a * x[th_index(w, k)] -
-                                 (1 - a) * th.c_K_per_A2 * x[u_index(w, k)];
-        g[w * 2 * (N - 1) + (N - 1) + k] = x[th_index(w, k + 1)] - x[th_index(w, k)];
+        double v = x[z_index(i, k + 1)] - T.alpha[i] * x[z_index(i, k)];
+        for (int w = 0; w < p_.W; ++w) v -= T.B[i][w] * x[u_index(w, k)];
+        g[rec_row(i, k)] = v;
+      }
+    }
+    for (int w = 0; w < p_.W; ++w) {
+      for (int k = 0; k < N; ++k) {
+        double v = x[th_index(w, k)];
+        for (int i = 0; i < M_; ++i) v -= T.C[i][w] * x[z_index(i, k)];
+        g[out_row(w, k)] = v;
+      }
+      for (int k = 0; k < N - 1; ++k) g[rate_row(w, k)] = x[th_index(w, k + 1)] - x[th_index(w, k)];
+    }
+    if (p_.sustained()) {
+      for (int k = 0; k < N - 1; ++k) {
+        double v = x[s_index(k + 1)] - p_.sustained_a * x[s_index(k)];
+        for (int w = 0; w < p_.W; ++w) v -= (1 - p_.sustained_a) * x[u_index(w, k)];
+        g[sus_row(k)] = v;
       }
     }
     return true;
   }
 
-  bool eval_jac_g(Index, const Number*, bool, Index, Index, Index* iRow, Index* jCol,
+  bool eval_jac_g(Index, const Number*, bool new_x, Index, Index, Index* iRow, Index* jCol,
                   Number* values) override {
+    if (new_x) stale_ = true;
     const int N = p_.N;
+    const ThermalModel& T = p_.thermal;
     int z = 0;
-    for (int w = 0; w < W_; ++w) {
-      const md::LumpedThermal& th = p_.wires[w].thermal;
-      const double a = std::exp(-p_.dt / th.tau_s);
+    const auto put = [&](int r, int c, double v) {
+      if (values) {
+        values[z] = v;
+      } else {
+        iRow[z] = r;
+        jCol[z] = c;
+      }
+      ++z;
+    };
+    for (int i = 0; i < M_; ++i) {
       for (int k = 0; k < N - 1; ++k) {
-        const int r = w * 2 * (N - 1) + k;
-        if (values) {
-          values[z] = 1.0;
-          values[z + 1] = -a;
-          values[z + 2] = -(1 - a) * th.c_K_per_A2;
-        } else {
-          iRow[z] = iRow[z + 1] = iRow[z + 2] = r;
-          jCol[z] = th_index(w, k + 1);
-          jCol[z + 1] = th_index(w, k);
-          jCol[z + 2] = u_index(w, k);
-        }
-        z += 3;
+        put(rec_row(i, k), z_index(i, k + 1), 1.0);
+        put(rec_row(i, k), z_index(i, k), -T.alpha[i]);
+        for (int w = 0; w < p_.W; ++w) put(rec_row(i, k), u_index(w, k), -T.B[i][w]);
+      }
+    }
+    for (int w = 0; w < p_.W; ++w) {
+      for (int k = 0; k < N; ++k) {
+        put(out_row(w, k), th_index(w, k), 1.0);
+        for (int i = 0; i < M_; ++i) put(out_row(w, k), z_index(i, k), -T.C[i][w]);
       }
       for (int k = 0; k < N - 1; ++k) {
-        const int r = w * 2 * (N - 1) + (N - 1) + k;
-        if (values) {
-          values[z] = 1.0;
-          values[z + 1] = -1.0;
-        } else {
-          iRow[z] = iRow[z + 1] = r;
-          jCol[z] = th_index(w, k + 1);
-          jCol[z + 1] = th_index(w, k);
-        }
-        z += 2;
+        put(rate_row(w, k), th_index(w, k + 1), 1.0);
+        put(rate_row(w, k), th_index(w, k), -1.0);
+      }
+    }
+    if (p_.sustained()) {
+      for (int k = 0; k < N - 1; ++k) {
+        put(sus_row(k), s_index(k + 1), 1.0);
+        put(sus_row(k), s_index(k), -p_.sustained_a);
+        for (int w = 0; w < p_.W; ++w) put(sus_row(k), u_index(w, k), -(1 - p_.sustained_a));
       }
     }
     return true;
   }
 
   /// Gauss-Newton Hessian of the objective (the constraints are linear): 2 s^2 grad x grad x^T
-  /// per sample, plus the smoothness term's exact Hessian.
+  /// per sample, plus the exact Hessians of the quadratic terms.
   bool eval_h(Index, const Number* x, bool new_x, Number obj_factor, Index, const Number*, bool,
               Index, Index* iRow, Index* jCol, Number* values) override {
-    if (values && new_x) evaluate(x);
+    if (values && (new_x || stale_)) evaluate(x);
     const int N = p_.N;
     const double s2 = p_.out_scale * p_.out_scale;
     int z = 0;
     for (int k = 1; k < N; ++k) {
-      for (int a = 0; a < W_; ++a) {
+      // the second-order term e_k d2x/dtheta2, by central differences of the exact dx/dtheta
+      std::array<std::array<double, 2>, 2> d2{};
+      if (values && p_.exact_hessian) {
+        std::array<double, 2> th{0, 0}, dp{0, 0}, dm{0, 0};
+        for (int w = 0; w < p_.W; ++w) th[w] = x[th_index(w, k)];
+        for (int b = 0; b < p_.W; ++b) {
+          const double h = 1e-3;  // K
+          th[b] += h;
+          p_.output->equilibrium(k, th.data(), dp.data());
+          th[b] -= 2 * h;
+          p_.output->equilibrium(k, th.data(), dm.data());
+          th[b] += h;
+          for (int a = 0; a < p_.W; ++a) d2[a][b] = (dp[a] - dm[a]) / (2 * h);
+        }
+      }
+      const double e = x_[k] - p_.x_d[k];
+      for (int a = 0; a < p_.W; ++a) {
         for (int b = 0; b <= a; ++b) {
           if (values) {
-            values[z] = obj_factor * 2 * s2 * dx_[a][k] * dx_[b][k];
+            values[z] = obj_factor * 2 * s2 * (dx_[a][k] * dx_[b][k] + e * 0.5 * (d2[a][b] + d2[b][a]));
           } else {
             iRow[z] = th_index(a, k);
             jCol[z] = th_index(b, k);
@@ -322,7 +522,7 @@ class ChannelNlp : public Ipopt::TNLP {
         }
       }
     }
-    for (int w = 0; w < W_; ++w) {
+    for (int w = 0; w < p_.W; ++w) {
       for (int k = 0; k < N - 1; ++k) {  // diagonal
         if (values) {
           const double deg = (k > 0 ? 1 : 0) + (k < N - 2 ? 1 : 0);
@@ -352,8 +552,8 @@ class ChannelNlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn st, Index, const Number* x, const Number*,
-                         const Number*, Index, const Number*, const Number*, Number,
+  void finalize_solution(Ipopt::SolverReturn st, Index n, const Number* x, const Number* z_L,
+                         const Number* z_U, Index m, const Number*, const Number* lambda, Number,
                          const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     static const char* names[] = {"Success", "Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded",
                                   "Stop_At_Tiny_Step", "Stop_At_Acceptable_Point", "Local_Infeasibility",
@@ -362,17 +562,27 @@ class ChannelNlp : public Ipopt::TNLP {
                                   "Invalid_Number_Detected", "Too_Few_Degrees_Of_Freedom",
                                   "Invalid_Option", "Out_Of_Memory", "Internal_Error"};
     status = st >= 0 && st <= Ipopt::INTERNAL_ERROR ? names[st] : "Unassigned";
-    u_solution.assign(W_, std::vector<double>(p_.N, 0.0));
-    for (int w = 0; w < W_; ++w) {
+    u_solution.assign(p_.W, std::vector<double>(p_.N, 0.0));
+    for (int w = 0; w < p_.W; ++w) {
       for (int k = 0; k < p_.N - 1; ++k) u_solution[w][k] = std::max(0.0, x[u_index(w, k)]);
-      u_solution[w][p_.N - 1] = u_solution[w][p_.N - 2];
+      // the last sample's current acts after the horizon; with a sustained limit it is zero so
+      // that the filter stays within its bound there too
+      u_solution[w][p_.N - 1] = p_.sustained() ? 0.0 : u_solution[w][p_.N - 2];
+    }
+    if (st == Ipopt::SUCCESS || st == Ipopt::STOP_AT_ACCEPTABLE_POINT) {
+      solution.x.assign(x, x + n);
+      solution.z_L.assign(z_L, z_L + n);
+      solution.z_U.assign(z_U, z_U + n);
+      solution.lambda.assign(lambda, lambda + m);
     }
   }
 
  private:
   ChannelProblem p_;
   std::vector<std::vector<double>> u0_;
-  int W_ = 1, per_ = 1;
+  const WarmStart* warm_ = nullptr;
+  int M_ = 1;
+  bool stale_ = true;
   std::vector<double> x_;
   std::vector<std::vector<double>> dx_;
 };
@@ -426,14 +636,24 @@ std::vector<BranchSpec> classify(const ModelRun& run, int wire) {
   return b;
 }
 
-/// How far a model run exceeds the limits (0: feasible): temperature (K) and heating rate
-/// (K/s) beyond theirs.
-double violation(const ModelRun& run, double dt, double theta_max, double rate_max) {
+struct LimitSet {
+  double theta_max = 100, rate_max = 50, sustained_A = kInf, window_s = 10;
+};
+
+/// How far a model run exceeds the limits (0: feasible): temperature (K), heating rate (K/s)
+/// and sustained current (A, times 100 so that 10 mA weighs like 1 K) beyond theirs.
+double violation(const ModelRun& run, const std::vector<std::vector<double>>& current, double dt,
+                 const LimitSet& L) {
   double v = 0;
   for (const auto& T : run.temperature) {
     for (std::size_t k = 0; k < T.size(); ++k) {
-      v = std::max(v, T[k] - theta_max - 1e-6);
-      if (k > 0) v = std::max(v, (T[k] - T[k - 1]) / dt - rate_max * (1 + 1e-6));
+      v = std::max(v, T[k] - L.theta_max - 1e-6);
+      if (k > 0) v = std::max(v, (T[k] - T[k - 1]) / dt - L.rate_max * (1 + 1e-6));
+    }
+  }
+  if (L.sustained_A < kInf) {
+    for (const auto& c : current) {
+      v = std::max(v, 100 * (sustained_current_A(c, dt, L.window_s) - L.sustained_A * (1 + 1e-6)));
     }
   }
   return std::max(v, 0.0);
@@ -457,10 +677,77 @@ void score(const tr::Schedule& s, const ModelRun& run, double prep_s, double& rm
   }
 }
 
+thread_local double* g_gradient_check = nullptr;  // set by ipopt_gradient_check
+
 }  // namespace
 
-namespace {
-thread_local double* g_gradient_check = nullptr;  // set by ipopt_gradient_check
+double sustained_current_A(const std::vector<double>& current_A, double dt_s, double window_s) {
+  const double a = std::exp(-dt_s / window_s);
+  double s = 0, mx = 0;
+  for (double I : current_A) {  // s_{k+1} = a s_k + (1 - a) I_k^2 (models::Limits)
+    s = a * s + (1 - a) * I * I;
+    mx = std::max(mx, s);
+  }
+  return std::sqrt(mx);
+}
+
+BeamThermalModes beam_thermal_modes(const md::Rig& rig, double dt) {
+  if (!rig.beam) throw std::invalid_argument("beam_thermal_modes: rig '" + rig.name + "' has no beam");
+  const md::BeamParameters& bp = *rig.beam;
+  md::BeamThermalProperties th = bp.thermal;
+  th.ambient_C = rig.ambient_C;
+  const md::CrossSectionThermal fem(bp.section, th, bp.mesh_refinement, bp.thermal_step_s);
+  const double h = bp.thermal_step_s;
+  const int sub = static_cast<int>(std::lround(dt / h));
+  if (sub < 1 || std::abs(sub * h - dt) > 1e-9 * dt) {
+    throw std::invalid_argument("rig '" + rig.name + "': the sample period " + tr::format_number(dt) +
+                                " s is not a multiple of beam.thermal_step_s " + tr::format_number(h) + " s");
+  }
+  const Eigen::SparseMatrix<double>& Cm = fem.capacity_matrix();
+  const Eigen::SparseMatrix<double>& Lm = fem.conductance_matrix();
+  const Eigen::VectorXd* in[2] = {&fem.source_per_A2(md::BeamSide::top), &fem.source_per_A2(md::BeamSide::bottom)};
+  const Eigen::VectorXd* out[2] = {&fem.wire_average_weights(md::BeamSide::top),
+                                   &fem.wire_average_weights(md::BeamSide::bottom)};
+  // Krylov space: (Lambda + s C)^-1 applied to the sources and to C times the output weights, at
+  // shifts s from DC to a tenth of the FEM step's rate (time constants ~1000 s .. 10 h).
+  std::vector<Eigen::VectorXd> basis;
+  const Eigen::VectorXd Cw[2] = {Cm * *out[0], Cm * *out[1]};
+  for (double s : {0.0, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0, 10.0, 0.1 / h}) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(Lm + s * Cm);
+    if (solver.info() != Eigen::Success) throw std::runtime_error("beam_thermal_modes: factorisation failed");
+    for (int side = 0; side < 2; ++side) {
+      basis.push_back(solver.solve(*in[side]));
+      basis.push_back(solver.solve(Cw[side]));
+    }
+  }
+  // C-orthonormalise (modified Gram-Schmidt, twice), dropping dependent directions
+  std::vector<Eigen::VectorXd> V;
+  for (Eigen::VectorXd v : basis) {
+    const double n0 = std::sqrt(v.dot(Cm * v));
+    for (int pass = 0; pass < 2; ++pass) {
+      for (const Eigen::VectorXd& q : V) v -= q.dot(Cm * v) * q;
+    }
+    const double n1 = std::sqrt(std::max(0.0, v.dot(Cm * v)));
+    if (n1 > 1e-8 * n0) V.push_back(v / n1);
+  }
+  const int M = static_cast<int>(V.size());
+  Eigen::MatrixXd Vm(fem.node_count(), M);
+  for (int i = 0; i < M; ++i) Vm.col(i) = V[i];
+  const Eigen::MatrixXd Lr = Vm.transpose() * (Lm * Vm);  // V^T C V = I
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Lr + Lr.transpose()));
+  const Eigen::MatrixXd modes = Vm * es.eigenvectors();
+  BeamThermalModes bm;
+  bm.ambient_C = rig.ambient_C;
+  for (int i = 0; i < M; ++i) {
+    const double lambda = es.eigenvalues()[i];  // 1/s
+    const double r = 1.0 / (1.0 + h * lambda);  // one implicit-Euler step (5.28) of the mode
+    const double alpha = std::pow(r, sub);
+    const double gain = h * r * (sub == 1 ? 1.0 : (1.0 - alpha) / (1.0 - r));  // sum_j r^j over a sample
+    bm.alpha.push_back(alpha);
+    bm.input.push_back({gain * modes.col(i).dot(*in[0]), gain * modes.col(i).dot(*in[1])});
+    bm.output.push_back({modes.col(i).dot(*out[0]), modes.col(i).dot(*out[1])});
+  }
+  return bm;
 }
 
 double ipopt_gradient_check(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
@@ -479,10 +766,6 @@ double ipopt_gradient_check(const md::Rig& rig, const DesiredMotion& motion, con
 }
 
 IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
-  if (rig.type == md::RigType::beam || rig.type == md::RigType::frame) {
-    throw std::invalid_argument("ipopt schedule: the beam and the frame are not supported yet (use "
-                                "--method inverse)");
-  }
   const auto t0 = std::chrono::steady_clock::now();
   IpoptResult res;
   InverseOptions io;
@@ -492,73 +775,157 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   tr::Schedule sched = warm.schedule;
   const int N = static_cast<int>(sched.rows());
   const double dt = 1.0 / rig.sample_rate_Hz;
+  const bool beam = is_beam(rig);
   const auto plant = md::make_plant(rig, false);
-  const std::vector<md::FreeWireInfo> info = md::free_wires(*plant);
-  const double theta_max = std::isnan(o.max_temperature_C) ? rig.limits.max_temperature_C : o.max_temperature_C;
-  const double rate_max =
-      std::isnan(o.max_heating_rate_K_per_s) ? rig.limits.max_heating_rate_K_per_s : o.max_heating_rate_K_per_s;
+  const std::vector<md::FreeWireInfo> info = beam ? std::vector<md::FreeWireInfo>{} : md::free_wires(*plant);
+  const std::size_t n_wires = plant->wire_names().size();
+  LimitSet lim;
+  lim.theta_max = std::isnan(o.max_temperature_C) ? rig.limits.max_temperature_C : o.max_temperature_C;
+  lim.rate_max = std::isnan(o.max_heating_rate_K_per_s) ? rig.limits.max_heating_rate_K_per_s : o.max_heating_rate_K_per_s;
+  lim.sustained_A = std::isnan(o.max_sustained_current_A) ? rig.limits.max_sustained_current_A : o.max_sustained_current_A;
+  lim.window_s = std::isnan(o.sustained_window_s) ? rig.limits.sustained_window_s : o.sustained_window_s;
+  if (!(lim.sustained_A > 0) || !(lim.window_s > 0)) {
+    throw std::invalid_argument("ipopt schedule: the sustained-current limit " + tr::format_number(lim.sustained_A) +
+                                " A and its window " + tr::format_number(lim.window_s) +
+                                " s must be positive");
+  }
+  if (!std::isfinite(lim.sustained_A)) lim.sustained_A = kInf;
+
+  // the beam's wire temperatures: modes of the FEM (the same for every beam of a frame)
+  BeamThermalModes modes;
+  double beam_prestrain = 0;
+  if (beam) {
+    modes = beam_thermal_modes(rig, dt);
+    md::prestrained_state(rig.material, rig.prestrain, rig.ambient_C, 0.0, &beam_prestrain);
+  }
 
   std::vector<std::vector<double>> current = sched.current_A;
   ModelRun run = run_model(rig, current);
   score(sched, run, res.preparation_s, res.inverse_rms, res.predicted_max_abs);
   double best_rms = res.inverse_rms, best_max = res.predicted_max_abs;
-  double best_violation = violation(run, dt, theta_max, rate_max);
+  double best_violation = violation(run, current, dt, lim);
   std::vector<std::vector<double>> best_current = current;
   ModelRun best_run = run;
   std::vector<std::vector<BranchSpec>> last_branches;
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
-  if (std::getenv("SMACTL_IPOPT_DERIVATIVE_TEST")) {
-    app->Options()->SetStringValue("derivative_test", "first-order");
+  if (const char* dt_env = std::getenv("SMACTL_IPOPT_DERIVATIVE_TEST")) {  // 1: first, 2: second order
+    app->Options()->SetStringValue("derivative_test", std::string(dt_env) == "2" ? "second-order" : "first-order");
     app->Options()->SetIntegerValue("print_level", 4);
     app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
   }
+  if (const char* pl = std::getenv("SMACTL_IPOPT_PRINT_LEVEL")) {  // Ipopt's own log on stdout
+    app->Options()->SetIntegerValue("print_level", std::atoi(pl));
+  }
+  if (std::getenv("SMACTL_IPOPT_LBFGS")) app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  if (const char* ls = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) app->Options()->SetStringValue("linear_solver", ls);
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetIntegerValue("max_iter", o.max_ipopt_iterations);
   app->Options()->SetNumericValue("tol", o.tolerance);
+  app->Options()->SetNumericValue("acceptable_tol", 1e3 * o.tolerance);
+  app->Options()->SetNumericValue("acceptable_obj_change_tol", o.acceptable_objective_change);
+  app->Options()->SetIntegerValue("acceptable_iter", 3);
   app->Options()->SetStringValue("mu_strategy", "adaptive");
+  // the limits are judged exactly afterwards (violation()): keep the linear constraints tight
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
+  app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-9);
+  app->Options()->SetStringValue("jac_c_constant", "yes");
+  app->Options()->SetStringValue("jac_d_constant", "yes");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("ipopt: initialisation failed");
 
   const std::vector<md::ChannelInfo>& channels = plant->channels();
+  std::vector<WarmStart> warm_start(channels.size());
   // Outer loop: linearise the hysteresis at the accepted schedule (its branch sequence), solve
   // with a proximal term rho |u - u_accepted|^2 as a trust region, judge the result by the exact
   // simulation, accept it if it is better (and widen the region) or reject it (and narrow it).
-  double rho = 1.0;
+  double rho = 0.1;
   int rejected_in_a_row = 0;
+  // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
+  double resolution_file = 0;
+  for (std::size_t i = 0; i < plant->outputs().size() && i < rig.sensors.size(); ++i) {
+    resolution_file += std::max(rig.sensors[i].resolution, rig.sensors[i].noise_sigma) *
+                       plant->outputs()[i].file_per_si;
+  }
   for (int outer = 0; outer < o.max_outer_iterations; ++outer) {
     res.outer_iterations = outer + 1;
     current = best_current;
     run = best_run;
-    std::vector<std::vector<BranchSpec>> branches(info.size());
-    for (std::size_t w = 0; w < info.size(); ++w) branches[w] = classify(run, static_cast<int>(w));
+    std::vector<std::vector<BranchSpec>> branches(n_wires);
+    for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w));
     last_branches = branches;
     std::vector<std::vector<double>> next = current;
     bool solved_all = true;
     for (std::size_t c = 0; c < channels.size(); ++c) {
       const md::ChannelInfo& ch = channels[c];
       ChannelProblem p;
-      p.plant = plant.get();
-      p.dof = ch.output;
       p.N = N;
       p.dt = dt;
-      p.t = sched.time_s;
       p.out_scale = plant->outputs()[ch.output].file_per_si;
       p.u_max = rig.limits.max_current_A * rig.limits.max_current_A;
-      p.theta_max = theta_max;
-      p.rate_max = rate_max;
+      // margins for Ipopt's tolerances and, on the beam, for the modal model's error between
+      // outer iterations (~1e-5 K per sample; the exact FEM judges the result)
+      p.theta_max = lim.theta_max - (beam ? 1e-3 : 1e-6);
+      p.rate_max = lim.rate_max * (1 - (beam ? 1e-4 : 1e-7));
+      if (lim.sustained_A < kInf) {
+        p.sustained_u_max = lim.sustained_A * lim.sustained_A * (1 - 1e-5);  // margin for Ipopt's tolerances
+        p.sustained_a = std::exp(-dt / lim.window_s);
+      }
       p.smooth = o.smoothness_weight;
-      p.proximal = rho * p.out_scale * p.out_scale * 1e-6;  // (file unit)^2 per A^4, scaled
-      for (int k = 0; k < N; ++k) {
-        p.x_d.push_back(sched.ref[ch.output][k] / p.out_scale);
-        p.x_guess.push_back(run.y[ch.output][k] / p.out_scale);
-      }
-      if (channels.size() == 2) {
-        const int other = 1 - ch.output;
-        for (int k = 0; k < N; ++k) p.x_other.push_back(sched.ref[other][k] / plant->outputs()[other].file_per_si);
-      }
+      p.exact_hessian = !std::getenv("SMACTL_IPOPT_GAUSS_NEWTON");
+      for (int k = 0; k < N; ++k) p.x_d.push_back(sched.ref[ch.output][k] / p.out_scale);
       std::vector<int> ws = ch.positive_wires;
       ws.insert(ws.end(), ch.negative_wires.begin(), ch.negative_wires.end());
+      p.W = static_cast<int>(ws.size());
+      std::unique_ptr<OutputModel> output;
+      if (beam) {
+        // (file unit)^2 per A^4: the curvature's range, so that rho = 1 weighs like the wire rigs'
+        double lo = kInf, hi = -kInf;
+        for (double v : sched.ref[ch.output]) lo = std::min(lo, v), hi = std::max(hi, v);
+        p.proximal = rho * std::max(1e-4, (hi - lo) * (hi - lo)) / 9.0;
+        auto bo = std::make_unique<BeamOutput>();
+        bo->material = &rig.material;
+        bo->geometry = {1.0, rig.beam->section.wire_area_m2()};
+        bo->prestrain = beam_prestrain;
+        bo->offset_m = rig.beam->section.wire_offset_m;
+        bo->bending_stiffness_N_m2 = rig.beam->matrix_modulus_Pa * rig.beam->section.width_m *
+                                     std::pow(rig.beam->section.thickness_m, 3) / 12.0;  // D J
+        for (int k = 0; k < N; ++k) bo->x_guess.push_back(run.y[ch.output][k] / p.out_scale);
+        for (int w : ws) bo->branch.push_back(branches[w]);
+        for (std::size_t i = 0; i < modes.alpha.size(); ++i) {
+          p.thermal.alpha.push_back(modes.alpha[i]);
+          p.thermal.B.push_back(modes.input[i]);  // positive wire = top side
+          p.thermal.C.push_back(modes.output[i]);
+          p.thermal.z0.push_back(0.0);  // the beam at rest at ambient (5.24)
+        }
+        output = std::move(bo);
+      } else {
+        p.proximal = rho * p.out_scale * p.out_scale * 1e-6;  // (file unit)^2 per A^4, scaled
+        auto wo = std::make_unique<WireOutput>();
+        wo->plant = plant.get();
+        wo->dof = ch.output;
+        wo->t = sched.time_s;
+        for (int k = 0; k < N; ++k) wo->x_guess.push_back(run.y[ch.output][k] / p.out_scale);
+        if (channels.size() == 2) {
+          const int other = 1 - ch.output;
+          for (int k = 0; k < N; ++k) wo->x_other.push_back(sched.ref[other][k] / plant->outputs()[other].file_per_si);
+        }
+        for (int i = 0; i < p.W; ++i) {
+          const md::LumpedThermal& th = info[ws[i]].thermal;
+          const double a = std::exp(-dt / th.tau_s);  // 2.39 under zero-order hold
+          wo->wires.push_back(info[ws[i]]);
+          wo->branch.push_back(branches[ws[i]]);
+          p.thermal.alpha.push_back(a);
+          std::array<double, 2> b{0, 0}, cc{0, 0};
+          b[i] = (1 - a) * th.c_K_per_A2;
+          cc[i] = 1.0;
+          p.thermal.B.push_back(b);
+          p.thermal.C.push_back(cc);
+          p.thermal.z0.push_back(run.temperature[ws[i]][0] - th.ambient_C);
+        }
+        output = std::move(wo);
+      }
+      p.output = output.get();
       std::vector<std::vector<double>> u0;
       double last_sign = 1;
       std::vector<double> sign_at(N, 1.0);
@@ -567,24 +934,26 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         if (current[c][k] < 0) last_sign = -1;
         sign_at[k] = last_sign;
       }
-      for (std::size_t i = 0; i < ws.size(); ++i) {
-        const int w = ws[i];
+      for (int i = 0; i < p.W; ++i) {
         const double sg = i == 0 ? 1.0 : -1.0;
-        p.wires.push_back(info[w]);
-        p.sign.push_back(sg);
-        p.branch.push_back(branches[w]);
-        p.theta0.push_back(run.temperature[w][0]);
         std::vector<bool> al(N);
         std::vector<double> u(N);
         for (int k = 0; k < N; ++k) {
-          al[k] = ws.size() == 1 || sign_at[k] == sg;  // one wire of a pair at a time (3.15)
+          al[k] = p.W == 1 || sign_at[k] == sg;  // one wire of a pair at a time (3.15)
           u[k] = (current[c][k] * sg > 0) ? current[c][k] * current[c][k] : 0.0;
         }
         p.allowed.push_back(al);
         u0.push_back(u);
       }
+      // temperatures: the linear model, corrected to the exact plant's at the accepted schedule
+      // (zero for the free wires, whose recursion is exact; the modal truncation for the beam)
+      const std::vector<std::vector<double>> model_th = p.thermal.simulate(u0, N);
+      p.offset.assign(p.W, std::vector<double>(N, 0.0));
+      for (int i = 0; i < p.W; ++i) {
+        for (int k = 0; k < N; ++k) p.offset[i][k] = run.temperature[ws[i]][k] - model_th[i][k];
+      }
       p.u_ref = u0;
-      Ipopt::SmartPtr<ChannelNlp> nlp = new ChannelNlp(p, u0);
+      Ipopt::SmartPtr<ChannelNlp> nlp = new ChannelNlp(p, u0, &warm_start[c]);
       if (g_gradient_check) {  // analytic gradient against central differences at the start
         Index n = 0, m = 0, nj = 0, nh = 0;
         Ipopt::TNLP::IndexStyleEnum st;
@@ -607,20 +976,30 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
           const double fd = (fp - fm) / (2 * h);
           *g_gradient_check = std::max(*g_gradient_check, std::abs(fd - g[i]) / std::max(scale, 1e-12));
         }
-        nlp->eval_f(n, x.data(), true, scale);
         return res;
+      }
+      const bool have_warm = !warm_start[c].x.empty();
+      app->Options()->SetStringValue("warm_start_init_point", have_warm ? "yes" : "no");
+      if (have_warm) {
+        app->Options()->SetNumericValue("warm_start_bound_push", 1e-6);
+        app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-6);
+        app->Options()->SetNumericValue("mu_init", 1e-4);
+      } else {
+        app->Options()->SetNumericValue("mu_init", 0.1);
       }
       app->OptimizeTNLP(nlp);
       res.ipopt_status = nlp->status;
       res.ipopt_iterations += nlp->iterations;
+      if (!nlp->solution.x.empty()) warm_start[c] = nlp->solution;
       if (nlp->u_solution.empty()) {
         solved_all = false;
         continue;
       }
       for (int k = 0; k < N; ++k) {
         double I = 0;
-        for (std::size_t i = 0; i < ws.size(); ++i) {
-          if (nlp->u_solution[i][k] > 0 && p.allowed[i][k]) I = p.sign[i] * std::sqrt(nlp->u_solution[i][k]);
+        for (int i = 0; i < p.W; ++i) {
+          const double sg = i == 0 ? 1.0 : -1.0;
+          if (nlp->u_solution[i][k] > 0 && p.allowed[i][k]) I = sg * std::sqrt(nlp->u_solution[i][k]);
         }
         next[c][k] = std::clamp(I, -rig.limits.max_current_A, rig.limits.max_current_A);
       }
@@ -630,18 +1009,22 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     run = run_model(rig, current);
     double rms = 0, mx = 0;
     score(sched, run, res.preparation_s, rms, mx);
+    // feasible first, then the tracking error
+    const double viol = violation(run, current, dt, lim);
     if (o.verbose) {
       std::cerr << "ipopt outer " << outer + 1 << ": " << res.ipopt_status << ", rho " << rho
                 << ", predicted RMS " << rms << " (best " << best_rms << ", thesis open loop "
-                << res.inverse_rms << ")\n";
+                << res.inverse_rms << "), violation " << viol << ", "
+                << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
     }
-    // feasible first, then the tracking error
-    const double viol = violation(run, dt, theta_max, rate_max);
     const bool better = viol < best_violation - 1e-9 ||
                         (viol <= best_violation + 1e-9 && rms < best_rms * (1 - 1e-4));
+    // an accepted schedule that improves the RMS by less than a sixth of the sensor resolution
+    // ends the loop: further outer iterations cannot be told apart on the rig
+    const bool negligible = best_rms - rms < resolution_file / 6.0;
     if (better) {
       const bool branches_agree = [&] {
-        for (std::size_t w = 0; w < info.size(); ++w) {
+        for (std::size_t w = 0; w < n_wires; ++w) {
           if (!(classify(run, static_cast<int>(w)) == last_branches[w])) return false;
         }
         return true;
@@ -651,9 +1034,9 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       best_violation = viol;
       best_current = current;
       best_run = run;
-      rho *= 0.3;
+      rho *= 0.1;
       rejected_in_a_row = 0;
-      if (branches_agree) {
+      if (branches_agree || negligible) {
         res.converged = true;  // the solve's branch sequence is the exact simulation's
         break;
       }
@@ -666,6 +1049,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     }
   }
   res.predicted_rms = best_rms;
+
   res.predicted_max_abs = best_max;
   res.feasible = best_violation == 0;
   if (!res.feasible) res.converged = false;
@@ -673,10 +1057,16 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // predictions of the exact model simulation
   const std::size_t n_out = plant->outputs().size();
   for (std::size_t o2 = 0; o2 < n_out; ++o2) sched.pred[o2] = best_run.y[o2];
-  for (std::size_t w = 0; w < info.size(); ++w) sched.pred[n_out + w] = best_run.temperature[w];
+  for (std::size_t w = 0; w < n_wires && n_out + w < sched.pred.size(); ++w) {
+    sched.pred[n_out + w] = best_run.temperature[w];
+  }
   sched.metadata["method"] = "ipopt";
   sched.metadata["ipopt_status"] = res.ipopt_status;
   sched.metadata["feasible"] = res.feasible ? "yes" : "NO: the best schedule found breaks a limit";
+  if (lim.sustained_A < kInf) {
+    sched.metadata["max_sustained_current_A"] = tr::format_number(lim.sustained_A);
+    sched.metadata["sustained_window_s"] = tr::format_number(lim.window_s);
+  }
   // limits and active constraints of the result
   const double u_max = rig.limits.max_current_A * rig.limits.max_current_A;
   for (const auto& ch : best_current) {
@@ -684,15 +1074,24 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       if (I * I >= u_max * (1 - 1e-6)) ++res.active_current_max;
       if (I == 0) ++res.active_current_zero;
     }
+    res.max_sustained_current_A = std::max(res.max_sustained_current_A, sustained_current_A(ch, dt, lim.window_s));
+    if (lim.sustained_A < kInf) {
+      const double a = std::exp(-dt / lim.window_s);
+      double s = 0;
+      for (double I : ch) {
+        s = a * s + (1 - a) * I * I;
+        if (std::sqrt(s) >= lim.sustained_A * (1 - 1e-3)) ++res.active_sustained;
+      }
+    }
   }
   for (const auto& T : best_run.temperature) {
     for (std::size_t k = 0; k < T.size(); ++k) {
       res.max_temperature_C = std::max(res.max_temperature_C, T[k]);
-      if (T[k] >= theta_max - 1e-3) ++res.active_temperature;
+      if (T[k] >= lim.theta_max - 1e-3) ++res.active_temperature;
       if (k > 0) {
         const double rate = (T[k] - T[k - 1]) / dt;
         res.max_heating_rate_K_per_s = std::max(res.max_heating_rate_K_per_s, rate);
-        if (rate >= rate_max * (1 - 1e-3)) ++res.active_rate;
+        if (rate >= lim.rate_max * (1 - 1e-3)) ++res.active_rate;
       }
     }
   }

@@ -1,18 +1,24 @@
-// Optimal current schedules with Ipopt (DESIGN.md, Schedules): per-sample squared currents
-// u_k = I_k^2 under zero-order hold are the decision variables, the wire temperatures follow the
-// exact recursion of 2.39 (equality constraints), 0 <= I <= I_max, theta <= theta_max and the
-// heating rate theta_dot <= r_max are bounds and linear constraints, one wire of a pair at a time
-// (single amplifier, 3.15), and the objective is the tracking error of the model's quasi-static
-// output plus a small penalty on current changes. The hysteresis is handled by fixing the branch
-// sequence (which coordinate of each wire is frozen at every sample) from a simulation of the
-// model, solving, re-simulating and repeating until the branches agree; the first schedule is the
-// thesis's inverse model. Every candidate is judged by the exact simulation of the model plant.
+// Optimal current schedules with Ipopt (DESIGN.md, Schedules; docs/ipopt.md): per-sample squared
+// currents u_k = I_k^2 under zero-order hold are the decision variables; the wire temperatures
+// follow a linear state-space model (free wires: the exact recursion of 2.39; embedded beam wires:
+// a modal reduction of the FEM 5.28, corrected to the exact FEM at every outer iteration), as
+// equality constraints; 0 <= I <= I_max, theta <= theta_max, the heating rate theta_dot <= r_max
+// and an optional sustained-current limit (an exponentially weighted RMS of the channel current)
+// are bounds and linear constraints; one wire of a pair at a time (single amplifier, 3.15); the
+// objective is the tracking error of the model's quasi-static output (wire rigs: force balance;
+// beam: the moment balance 5.33) plus a small penalty on current changes. The hysteresis is handled
+// by fixing the branch sequence (which coordinate of each wire is frozen at every sample) from a
+// simulation of the model, solving, re-simulating and repeating until the branches agree; the
+// first schedule is the thesis's inverse model. Every candidate is judged by the exact simulation
+// of the model plant.
 #pragma once
 
 #include <smactl/models/rig.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/trajectories/schedule.hpp>
 
+#include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,11 +29,17 @@ struct IpoptOptions {
   double smoothness_weight = 1e-4;
   int max_outer_iterations = 12;
   int max_ipopt_iterations = 80;
-  double tolerance = 1e-7;
+  /// Ipopt's tol; the inner solves also stop at an "acceptable" point whose objective changes by
+  /// less than acceptable_objective_change (relative) over 3 iterations (docs/ipopt.md, Speed)
+  double tolerance = 1e-6;
+  double acceptable_objective_change = 1e-4;
   /// heating-rate limit (K/s); NaN: the rig's limits.max_heating_rate_K_per_s
   double max_heating_rate_K_per_s = std::numeric_limits<double>::quiet_NaN();
   /// wire temperature limit (deg C); NaN: the rig's limits.max_temperature_C
   double max_temperature_C = std::numeric_limits<double>::quiet_NaN();
+  /// sustained-current limit (A) and its window (s); NaN: the rig's limits (models/rig.hpp)
+  double max_sustained_current_A = std::numeric_limits<double>::quiet_NaN();
+  double sustained_window_s = std::numeric_limits<double>::quiet_NaN();
   double preparation_s = 10.0;
   bool verbose = false;
 };
@@ -43,9 +55,11 @@ struct IpoptResult {
   double wall_s = 0;
   double predicted_rms = 0, predicted_max_abs = 0;   ///< exact model simulation, file units
   double inverse_rms = 0;           ///< the same for the warm start (the thesis open loop)
-  int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0;
+  int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0,
+      active_sustained = 0;
   double max_temperature_C = 0;     ///< of the model wires over the schedule
   double max_heating_rate_K_per_s = 0;
+  double max_sustained_current_A = 0;  ///< the largest sustained RMS (models::Limits) reached
 };
 
 /// Largest relative difference between the NLP's analytic objective gradient and central finite
@@ -53,8 +67,22 @@ struct IpoptResult {
 double ipopt_gradient_check(const models::Rig& rig, const DesiredMotion& motion,
                             const IpoptOptions& options = {});
 
-/// Mass, bias spring, differential and finger rigs (the beam and frame: not yet; throws
-/// std::invalid_argument).
+/// The largest sustained RMS current (A) of a channel's currents sampled at dt_s (models::Limits).
+double sustained_current_A(const std::vector<double>& current_A, double dt_s, double window_s);
+
+/// The embedded wires' temperatures of a beam as a small linear system at the sample period:
+/// z_{k+1} = alpha .* z_k + input^T [I_top^2, I_bottom^2], theta_w = ambient + output_w . z.
+/// It is the Galerkin projection of the implicit-Euler FEM (5.28) onto a Krylov space (rational
+/// moments of the transfer from the wire heat sources to the wire temperatures), diagonalised.
+struct BeamThermalModes {
+  std::vector<double> alpha;                  ///< per-sample decay of each mode, in (0, 1)
+  std::vector<std::array<double, 2>> input;   ///< [mode][heated side], K-equivalent per A^2
+  std::vector<std::array<double, 2>> output;  ///< [mode][wire side: top, bottom]
+  double ambient_C = 22;
+};
+BeamThermalModes beam_thermal_modes(const models::Rig& rig, double sample_period_s);
+
+/// Every rig type. The beam and the frame: one signed channel per beam (top or bottom wires).
 IpoptResult ipopt_schedule(const models::Rig& rig, const DesiredMotion& motion,
                            const IpoptOptions& options = {});
 
