@@ -6,6 +6,7 @@
 #include <smactl/identify/thermal.hpp>
 #include <smactl/models/rig.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/plot.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -49,29 +50,10 @@ void write_file(const std::string& path, const std::string& text, const char* fl
   if (!out) throw UserError(std::string(flag) + " " + path + ": write failed");
 }
 
-/// The gnuplot program: $SMACTL_GNUPLOT if set (as for identify tensile), else gnuplot.
-std::string gnuplot_program() {
-  const char* env = std::getenv("SMACTL_GNUPLOT");
-  return env && *env ? env : "gnuplot";
-}
-
-std::string sh_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-bool have_gnuplot() {
-  return std::system(("command -v " + sh_quote(gnuplot_program()) + " > /dev/null 2>&1").c_str()) ==
-         0;
-}
-
-/// gnuplot single-quoted string ('' escapes a quote).
-std::string gp_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
+using tr::gnuplot_program;
+using tr::gp_quote;
+using tr::have_gnuplot;
+using tr::sh_quote;
 
 std::string cell(double v) {
   return std::isfinite(v) ? tr::format_number(v) : "nan";

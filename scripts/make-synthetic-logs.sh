@@ -11,11 +11,14 @@
 # Fitted: 22, 45, 75 C. Held out: 60 C.
 #
 # Usage: scripts/make-synthetic-logs.sh [SMACTL_BINARY]   (default build/bin/smactl)
+# MATERIAL=path and OUT=dir override the material and the output directory (the demo's logs of
+# the thesis rigs' own wire: MATERIAL=examples/materials/niti-default.yaml OUT=examples/logs/rig-wire).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 smactl=${1:-$root/build/bin/smactl}
-material=$root/examples/materials/niti-synthetic.yaml
-out=$root/examples/logs
+material=${MATERIAL:-$root/examples/materials/niti-synthetic.yaml}
+material_name=$(basename "$material" .yaml)
+out=${OUT:-$root/examples/logs}
 noise_MPa=2
 samples=2000
 peak=0.06
@@ -49,10 +52,10 @@ for T in 22 45 60 75; do
     for (i = 1; i <= h; i++) printf "%.9g,%s\n", peak + (b - peak) * i / h, T
   }' > "$tmp/history.csv"
   "$smactl" model eval --material "$material" --input "$tmp/history.csv" -o "$tmp/out.csv" >/dev/null
-  awk -F, -v T="$T" -v sigma="$noise_MPa" -v seed="$T" '
+  awk -F, -v T="$T" -v sigma="$noise_MPa" -v seed="$T" -v mat="$material_name" '
     BEGIN { srand(seed); pi = atan2(0, -1)
             print "# source: synthetic, scripts/make-synthetic-logs.sh (smactl model eval + awk noise)"
-            print "# material: niti-synthetic (examples/materials/niti-synthetic.yaml)"
+            print "# material: " mat " (examples/materials/" mat ".yaml)"
             print "# noise: Gaussian, sigma " sigma " MPa on stress_MPa, seed " seed
             print "# initial_m: 0"
             print "time_s,strain,stress_MPa,temperature_C" }

@@ -1,6 +1,7 @@
 #include <smactl/identify/tensile.hpp>
 #include <smactl/models/constitutive.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/plot.hpp>
 
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
@@ -564,10 +565,8 @@ PlotOutput write_fit_plots(const TensileFitResult& fit, const std::vector<Tensil
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw FitError(dir + ": cannot create the plot directory: " + ec.message());
-  const char* env = std::getenv("SMACTL_GNUPLOT");
-  const std::string gnuplot = env && *env ? env : "gnuplot";
-  const bool have_gnuplot =
-      std::system(("command -v '" + gnuplot + "' >/dev/null 2>&1").c_str()) == 0;
+  const std::string gnuplot = trajectories::gnuplot_program();
+  const bool have_gnuplot = trajectories::have_gnuplot();
   for (std::size_t k = 0; k < logs.size() && k < fit.logs.size(); ++k) {
     const TensileLog& log = logs[k];
     const LogFit& lf = fit.logs[k];
@@ -605,7 +604,8 @@ PlotOutput write_fit_plots(const TensileFitResult& fit, const std::vector<Tensil
            << "title 'measured', '' using 1:3 every ::1 with lines lw 2 title 'fitted'\n";
       }
     }
-    const std::string cmd = "'" + gnuplot + "' '" + script + "' >/dev/null 2>&1";
+    const std::string cmd =
+        trajectories::sh_quote(gnuplot) + " " + trajectories::sh_quote(script) + " >/dev/null 2>&1";
     if (std::system(cmd.c_str()) == 0) {
       out.files.push_back(base + ".png");
       out.files.push_back(base + ".svg");

@@ -148,6 +148,18 @@ void write_csv(std::ostream& os, const std::vector<std::string>& columns,
   }
 }
 
+void write_numeric_csv(std::ostream& os, const std::vector<std::string>& columns,
+                       const std::vector<std::vector<double>>& rows,
+                       const std::map<std::string, std::string>& metadata) {
+  for (const auto& [k, v] : metadata) os << "# " << k << ": " << v << "\n";
+  for (std::size_t j = 0; j < columns.size(); ++j) os << (j ? "," : "") << columns[j];
+  os << "\n";
+  for (const auto& r : rows) {
+    for (std::size_t j = 0; j < r.size(); ++j) os << (j ? "," : "") << format_number(r[j]);
+    os << "\n";
+  }
+}
+
 std::string format_number(double v) {
   char buf[64];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);

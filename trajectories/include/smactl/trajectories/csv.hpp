@@ -43,6 +43,11 @@ void write_csv(std::ostream& os, const std::vector<std::string>& columns,
                const std::vector<std::vector<std::string>>& rows,
                const std::map<std::string, std::string>& metadata = {});
 
+/// Writes a numeric table (each cell with format_number) with metadata lines first.
+void write_numeric_csv(std::ostream& os, const std::vector<std::string>& columns,
+                       const std::vector<std::vector<double>>& rows,
+                       const std::map<std::string, std::string>& metadata = {});
+
 /// Shortest round-trip text of a double (17 significant digits where needed).
 std::string format_number(double v);
 
