@@ -12,3 +12,10 @@ target_link_libraries(smactl_bench_identify_thermal PRIVATE smactl::identify sma
   benchmark::benchmark_main)
 target_compile_definitions(smactl_bench_identify_thermal PRIVATE
   SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(smactl_bench_ipopt bench_ipopt.cpp)
+target_link_libraries(smactl_bench_ipopt PRIVATE smactl::optimizer smactl::models benchmark::benchmark_main)
+# The frame's camera: detection and reconstruction per frame (docs/camera.md).
+add_executable(smactl_bench_camera bench_camera.cpp)
+target_link_libraries(smactl_bench_camera PRIVATE smactl::runtime_camera benchmark::benchmark_main)
+add_executable(smactl_bench_runtime bench_runtime.cpp)
+target_link_libraries(smactl_bench_runtime PRIVATE smactl::runtime_core smactl::runtime_sim benchmark::benchmark_main)

@@ -16,6 +16,15 @@ void add_trajectory_commands(CLI::App& app);
 void add_identify_commands(CLI::App& app);
 /// `identify thermal|beam-thermal` (bin/cmd_identify_thermal.cpp), added to `identify`.
 void add_identify_thermal_subcommands(CLI::App* identify);
+/// `run` (bin/cmd_run.cpp) and `rig-sim` (bin/cmd_rig_sim.cpp): the runtime; also in smactl-run.
+void add_run_commands(CLI::App& app);
+void add_rig_sim_commands(CLI::App& app);
+/// `report` (bin/cmd_report.cpp): tables and plots of run logs.
+void add_report_commands(CLI::App& app);
+/// `demo` (bin/cmd_demo.cpp): identify, tune, schedule, run and report on the built-in rigs.
+void add_demo_commands(CLI::App& app);
+/// `camera render|measure|calibrate` (bin/cmd_camera.cpp): the frame's camera (docs/camera.md).
+void add_camera_commands(CLI::App& app);
 
 /// A user-caused failure: printed as "smactl: error: ..." with exit code 1.
 struct UserError : std::runtime_error {

@@ -51,6 +51,11 @@ int main(int argc, char** argv) {
   smactl::cli::add_tune_commands(app);
   smactl::cli::add_trajectory_commands(app);
   smactl::cli::add_identify_commands(app);
+  smactl::cli::add_run_commands(app);
+  smactl::cli::add_rig_sim_commands(app);
+  smactl::cli::add_report_commands(app);
+  smactl::cli::add_demo_commands(app);
+  smactl::cli::add_camera_commands(app);
   std::string verb;
   if (const CLI::App* parent = unknown_verb(app, argc, argv, verb)) {
     std::cerr << "smactl: unknown command '" << verb << "'\n\n" << parent->help();

@@ -405,6 +405,207 @@ void parse_mismatch(const YAML::Node& root, const Reader& rd, Rig& rig) {
   }
 }
 
+void parse_camera(const YAML::Node& root, const Reader& rd, Rig& rig) {
+  const YAML::Node c = rd.section(root, "camera", true);
+  const std::string pre = "camera.";
+  rd.known(c, {"distance_S_mm", "lens_to_ccd_B_mm", "pixel_size_um", "image_width_px",
+               "image_height_px", "principal_point_px", "frame_angle_deg", "marker_diameter_mm",
+               "frame_offset_mm", "frame_height_mm", "threshold_grey", "search_window_px"},
+           pre);
+  CameraParameters cp;
+  const auto whole = [&](const char* key, double fallback, double lo, double hi) {
+    const double v = rd.number_or(c, key, pre, fallback);
+    if (v != std::floor(v) || v < lo || v > hi) {
+      rd.fail(c[key], pre + key, v, "must be an integer in [" + fmt(lo) + ", " + fmt(hi) + "]");
+    }
+    return static_cast<int>(v);
+  };
+  cp.distance_S_m = rd.positive(c, "distance_S_mm", pre) * 1e-3;
+  cp.lens_to_ccd_B_m = rd.positive(c, "lens_to_ccd_B_mm", pre) * 1e-3;
+  cp.pixel_size_m = rd.positive(c, "pixel_size_um", pre) * 1e-6;
+  cp.image_width_px = whole("image_width_px", 512, 16, 8192);
+  cp.image_height_px = whole("image_height_px", 512, 16, 8192);
+  cp.principal_point_px = c["principal_point_px"]
+                              ? rd.pair(c, "principal_point_px", pre)
+                              : std::array<double, 2>{0.5 * cp.image_width_px, 0.5 * cp.image_height_px};
+  const double angle = rd.number(c, "frame_angle_deg", pre);
+  if (!(angle > 5 && angle < 85)) rd.fail(c["frame_angle_deg"], pre + "frame_angle_deg", angle, "must be in (5, 85) degrees");
+  cp.frame_angle_rad = angle * M_PI / 180.0;
+  cp.marker_diameter_m = rd.positive(c, "marker_diameter_mm", pre) * 1e-3;
+  cp.frame_offset_m = rd.number_or(c, "frame_offset_mm", pre, 12) * 1e-3;
+  cp.frame_height_m = rd.number_or(c, "frame_height_mm", pre, 0) * 1e-3;
+  cp.threshold_grey = whole("threshold_grey", 127, 1, 255);
+  cp.search_window_px = whole("search_window_px", 41, 5, 1024);
+  if (cp.distance_S_m <= 10 * cp.lens_to_ccd_B_m) {
+    rd.fail(c["distance_S_mm"], pre + "distance_S_mm", cp.distance_S_m * 1e3,
+            "must be much larger than lens_to_ccd_B_mm (the camera looks at the frame from afar)");
+  }
+  rig.camera = cp;
+}
+
+// --- runtime sections (issue 7, docs/runtime.md): daq: and safety: ---
+
+/// Output names and their file unit, channel names, of a rig type (as parse_sensors/parse_pi).
+void runtime_names(RigType t, std::vector<std::string>& outputs, std::string& unit,
+                   std::vector<std::string>& channels) {
+  switch (t) {
+    case RigType::mass: outputs = {"q"}; unit = "mm"; channels = {"wire"}; break;
+    case RigType::bias_spring: outputs = {"q"}; unit = "mm"; channels = {"wire"}; break;
+    case RigType::differential: outputs = {"q"}; unit = "mm"; channels = {"pair"}; break;
+    case RigType::finger: outputs = {"phi1", "phi2"}; unit = "rad"; channels = {"joint1", "joint2"}; break;
+    case RigType::beam: outputs = {"curvature"}; unit = "per_m"; channels = {"beam"}; break;
+    case RigType::frame:
+      outputs = {"curvature1", "curvature2", "curvature3", "curvature4"};
+      unit = "per_m";
+      channels = {"beam1", "beam2", "beam3", "beam4"};
+      break;
+  }
+}
+
+DaqChannelSpec parse_daq_channel(const YAML::Node& e, const Reader& rd, const std::string& pre,
+                                 const std::string& unit) {
+  DaqChannelSpec c;
+  const auto whole = [&](const char* key, double fallback, double lo) {
+    const double v = rd.number_or(e, key, pre, fallback);
+    if (v != std::floor(v) || v < lo || v > 65535) rd.fail(e[key], pre + key, v, "must be a whole number >= " + fmt(lo));
+    return static_cast<int>(v);
+  };
+  c.subdevice = e["subdevice"] ? whole("subdevice", 0, 0) : -1;
+  c.channel = whole("channel", 0, 0);
+  c.range = whole("range", 0, 0);
+  if (const YAML::Node a = e["aref"]) {
+    static const std::set<std::string> arefs = {"ground", "common", "diff", "other"};
+    if (!a.IsScalar() || !arefs.count(a.Scalar())) {
+      throw RigError(where(rd.source(), a) + ": key '" + pre + "aref': value '" +
+                     (a.IsScalar() ? a.Scalar() : std::string("?")) + "' is not one of ground, common, diff, other");
+    }
+    c.aref = a.Scalar();
+  }
+  c.offset = rd.number_or(e, "offset_" + unit, pre, 0);
+  c.per_volt = rd.number_or(e, unit + "_per_V", pre, 1);
+  if (c.per_volt == 0) rd.fail(e[unit + "_per_V"], pre + unit + "_per_V", 0, "must not be 0");
+  return c;
+}
+
+void parse_daq(const YAML::Node& root, const Reader& rd, Rig& rig) {
+  const YAML::Node d = rd.section(root, "daq", false);
+  if (!d) return;
+  std::vector<std::string> outs, chans;
+  std::string unit;
+  runtime_names(rig.type, outs, unit, chans);
+  rd.known(d, {"device", "calibration_file", "inputs", "outputs"}, "daq.");
+  DaqSpec spec;
+  if (d["device"]) spec.device = d["device"].Scalar();
+  if (d["calibration_file"]) spec.calibration_file = d["calibration_file"].Scalar();
+  if (const YAML::Node in = rd.section(d, "inputs", false, "daq.")) {
+    rd.known(in, std::set<std::string>(outs.begin(), outs.end()), "daq.inputs.");
+    for (const std::string& o : outs) {
+      const YAML::Node e = rd.section(in, o, false, "daq.inputs.");
+      if (!e) continue;
+      const std::string pre = "daq.inputs." + o + ".";
+      rd.known(e, {"subdevice", "channel", "range", "aref", "offset_" + unit, unit + "_per_V", "valid_" + unit,
+                   "max_step_" + unit},
+               pre);
+      DaqInputSpec is;
+      is.channel = parse_daq_channel(e, rd, pre, unit);
+      if (e["valid_" + unit]) {
+        is.valid = rd.pair(e, "valid_" + unit, pre);
+        if (!((*is.valid)[0] < (*is.valid)[1])) {
+          rd.fail(e["valid_" + unit], pre + "valid_" + unit, (*is.valid)[0], "must be below the upper end");
+        }
+      }
+      if (e["max_step_" + unit]) is.max_step = rd.positive(e, "max_step_" + unit, pre);
+      spec.inputs.emplace_back(o, is);
+    }
+  }
+  if (const YAML::Node out = rd.section(d, "outputs", false, "daq.")) {
+    rd.known(out, std::set<std::string>(chans.begin(), chans.end()), "daq.outputs.");
+    for (const std::string& c : chans) {
+      const YAML::Node e = rd.section(out, c, false, "daq.outputs.");
+      if (!e) continue;
+      const std::string pre = "daq.outputs." + c + ".";
+      rd.known(e, {"subdevice", "channel", "range", "aref", "offset_A", "A_per_V"}, pre);
+      spec.outputs.emplace_back(c, parse_daq_channel(e, rd, pre, "A"));
+    }
+  }
+  rig.daq = spec;
+}
+
+void parse_safety(const YAML::Node& root, const Reader& rd, Rig& rig) {
+  SafetySpec& sp = rig.safety;
+  std::vector<std::string> outs, chans;
+  std::string unit;
+  runtime_names(rig.type, outs, unit, chans);
+  sp.max_tracking_error.assign(outs.size(), std::nullopt);
+  sp.stuck_ticks = std::max(40, static_cast<int>(std::lround(2 * rig.sample_rate_Hz)));
+  const YAML::Node s = rd.section(root, "safety", false);
+  if (!s) return;
+  rd.known(s, {"schedule_current", "temperature", "sensor_range", "sensor_jump", "sensor_stuck", "tracking_error",
+               "overruns", "daq_error", "estimate"},
+           "safety.");
+  const auto policy_text = [&](const YAML::Node& n, const std::string& key) {
+    static const std::set<std::string> ok = {"warn", "hold", "stop"};
+    if (!n.IsScalar() || !ok.count(n.Scalar())) {
+      throw RigError(where(rd.source(), n) + ": key '" + key + "': value '" + (n.IsScalar() ? n.Scalar() : "?") +
+                     "' is not a policy (expected warn, hold or stop)");
+    }
+    return n.Scalar();
+  };
+  // an entry is a policy, or a mapping with `policy:` and its numbers
+  const auto entry = [&](const char* key, std::string& policy,
+                         const std::set<std::string>& more) -> std::optional<YAML::Node> {
+    const YAML::Node n = s[key];
+    if (!n) return std::nullopt;
+    const std::string k = std::string("safety.") + key;
+    if (n.IsScalar()) {
+      policy = policy_text(n, k);
+      return std::nullopt;
+    }
+    if (!n.IsMap()) throw RigError(where(rd.source(), n) + ": key '" + k + "': expected a policy or a mapping");
+    std::set<std::string> keys = more;
+    keys.insert("policy");
+    rd.known(n, keys, k + ".");
+    if (n["policy"]) policy = policy_text(n["policy"], k + ".policy");
+    return n;
+  };
+  if (const YAML::Node n = s["schedule_current"]) {
+    if (!n.IsScalar() || (n.Scalar() != "refuse" && n.Scalar() != "clamp")) {
+      throw RigError(where(rd.source(), n) + ": key 'safety.schedule_current': value '" +
+                     (n.IsScalar() ? n.Scalar() : "?") + "' is not refuse or clamp");
+    }
+    sp.schedule_current = n.Scalar();
+  }
+  entry("temperature", sp.temperature, {});
+  entry("sensor_range", sp.sensor_range, {});
+  entry("sensor_jump", sp.sensor_jump, {});
+  entry("daq_error", sp.daq_error, {});
+  if (const auto m = entry("sensor_stuck", sp.sensor_stuck, {"ticks", "min_change_A"})) {
+    const YAML::Node& n = *m;
+    const double t = rd.number_or(n, "ticks", "safety.sensor_stuck.", sp.stuck_ticks);
+    if (t < 2 || t != std::floor(t)) rd.fail(n["ticks"], "safety.sensor_stuck.ticks", t, "must be a whole number >= 2");
+    sp.stuck_ticks = static_cast<int>(t);
+    sp.stuck_min_change_A = rd.non_negative_or(n, "min_change_A", "safety.sensor_stuck.", sp.stuck_min_change_A);
+  }
+  if (const auto m = entry("tracking_error", sp.tracking_error, {"max_" + unit})) {
+    const YAML::Node& n = *m;
+    if (n["max_" + unit]) {
+      const double v = rd.positive(n, "max_" + unit, "safety.tracking_error.");
+      sp.max_tracking_error.assign(outs.size(), v);
+    }
+  }
+  if (const auto m = entry("overruns", sp.overruns, {"max_count"})) {
+    const YAML::Node& n = *m;
+    const double c = rd.number_or(n, "max_count", "safety.overruns.", sp.max_overruns);
+    if (c < 0 || c != std::floor(c)) rd.fail(n["max_count"], "safety.overruns.max_count", c, "must be a whole number >= 0");
+    sp.max_overruns = static_cast<int>(c);
+  }
+  if (const YAML::Node e = rd.section(s, "estimate", false, "safety.")) {
+    rd.known(e, {"tau_s", "c_K_per_A2"}, "safety.estimate.");
+    sp.estimate_tau_s = rd.positive(e, "tau_s", "safety.estimate.");
+    sp.estimate_c_K_per_A2 = rd.positive(e, "c_K_per_A2", "safety.estimate.");
+  }
+}
+
 }  // namespace
 
 Rig parse_rig(const std::string& text, const std::string& source, const std::string& base_dir) {
@@ -431,13 +632,14 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
                        rig.type == RigType::differential;
   std::set<std::string> keys = {"format", "name", "type", "description", "material", "ambient_C",
                                 "sample_rate_Hz", "internal_step_s", "limits", "da", "sensors",
-                                "pi", "mismatch", "assumptions"};
+                                "pi", "mismatch", "assumptions", "daq", "safety"};
   if (!beam) keys.insert("wire");
   if (one_dof) keys.insert("mechanics");
   if (rig.type == RigType::bias_spring) keys.insert("spring");
   if (rig.type == RigType::differential || rig.type == RigType::finger || beam) keys.insert("prestrain");
   if (rig.type == RigType::finger) keys.insert("finger");
   if (beam) keys.insert("beam");
+  if (rig.type == RigType::frame) keys.insert("camera");  // runtime/camera, §5.5.1
   rd.known(root, keys, "");
 
   rig.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar() : to_string(rig.type);
@@ -468,7 +670,9 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   }
 
   const YAML::Node lim = rd.section(root, "limits", true);
-  rd.known(lim, {"max_current_A", "max_temperature_C", "max_heating_rate_K_per_s"}, "limits.");
+  rd.known(lim, {"max_current_A", "max_temperature_C", "max_heating_rate_K_per_s",
+                 "max_sustained_current_A", "sustained_window_s"},
+           "limits.");
   rig.limits.max_current_A = rd.positive(lim, "max_current_A", "limits.");
   rig.limits.max_temperature_C = rd.number(lim, "max_temperature_C", "limits.");
   if (rig.limits.max_temperature_C <= rig.ambient_C) {
@@ -476,6 +680,9 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
             "must be above ambient_C");
   }
   rig.limits.max_heating_rate_K_per_s = rd.positive(lim, "max_heating_rate_K_per_s", "limits.");
+  rig.limits.max_sustained_current_A = rd.positive_or(
+      lim, "max_sustained_current_A", "limits.", std::numeric_limits<double>::infinity());
+  rig.limits.sustained_window_s = rd.positive_or(lim, "sustained_window_s", "limits.", 10.0);
   const YAML::Node da = rd.section(root, "da", false);
   if (da) {
     rd.known(da, {"resolution_A"}, "da.");
@@ -510,6 +717,9 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   parse_sensors(root, rd, rig);
   parse_pi(root, rd, rig);
   parse_mismatch(root, rd, rig);
+  parse_daq(root, rd, rig);     // runtime: DAQ mapping (docs/runtime.md)
+  parse_safety(root, rd, rig);  // runtime: safety policies
+  if (rig.type == RigType::frame && root["camera"]) parse_camera(root, rd, rig);
   if (const YAML::Node a = root["assumptions"]) {
     if (!a.IsSequence()) throw RigError(where(source, a) + ": key 'assumptions': expected a list of texts");
     for (const auto& x : a) {

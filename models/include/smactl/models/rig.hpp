@@ -7,10 +7,13 @@
 #include <smactl/models/finger.hpp>
 #include <smactl/models/material.hpp>
 
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace smactl::models {
@@ -91,6 +94,67 @@ struct Limits {
   double max_current_A = 1.0;
   double max_temperature_C = 100.0;
   double max_heating_rate_K_per_s = 50.0;
+  /// Sustained-current limit per channel where the host would melt (issue 5: the beam, 0.7 A):
+  /// the exponentially weighted RMS sqrt(s_k), s_{k+1} = a s_k + (1 - a) I_k^2,
+  /// a = exp(-dt / sustained_window_s), s_0 = 0, must stay <= this. Infinity: no limit.
+  double max_sustained_current_A = std::numeric_limits<double>::infinity();
+  double sustained_window_s = 10.0;  ///< time constant of that RMS
+};
+
+/// The frame's camera (thesis §5.5.1, eq. 5.36-5.41): one camera sees the frame directly and
+/// through a mirror; parsed from the rig file's `camera:` section (frame rigs only), SI units.
+/// runtime/camera (docs/camera.md) uses it; the marker spacing is beam.length_mm / 2.
+struct CameraParameters {
+  double distance_S_m = 1.730;        ///< S, lens to the origin O on the mirror (5.36)
+  double lens_to_ccd_B_m = 0.050;     ///< B, lens to the CCD plane (5.36)
+  double pixel_size_m = 11e-6;        ///< d_p (5.41)
+  int image_width_px = 512, image_height_px = 512;
+  std::array<double, 2> principal_point_px{256, 256};  ///< optical axis in the image (x right, y down)
+  double frame_angle_rad = 0.785398163397448;  ///< frame plane to the optical axis (5.39: 45 deg)
+  double marker_diameter_m = 7e-3;    ///< d_m (5.41)
+  double frame_offset_m = 0.012;      ///< near (marker 1) edge of the frame from the mirror
+  double frame_height_m = 0;          ///< frame centre line above the optical axis
+  int threshold_grey = 127;           ///< marker pixels have grey >= this (0 black, 255 white)
+  int search_window_px = 41;          ///< side of the per-marker search window
+};
+
+/// One analog channel of the rig's DAQ card (comedi numbering) and its scaling to physical
+/// units: value (file unit: mm, rad, per_m, A) = offset + per_volt * volts (docs/runtime.md).
+struct DaqChannelSpec {
+  int subdevice = -1, channel = 0, range = 0;  ///< subdevice -1: not mapped
+  std::string aref = "ground";  ///< ground, common, diff, other
+  double offset = 0;            ///< file units at 0 V
+  double per_volt = 1;          ///< file units per volt
+};
+/// A sensor input: its channel, the range of readings it can credibly give and the largest
+/// credible change per sample (file units; absent: not checked).
+struct DaqInputSpec {
+  DaqChannelSpec channel;
+  std::optional<std::array<double, 2>> valid;
+  std::optional<double> max_step;
+};
+/// The rig file's `daq:` section: inputs per output name, outputs per channel name.
+struct DaqSpec {
+  std::string device;            ///< e.g. /dev/comedi0 (empty: give it with --daq comedi:DEV)
+  std::string calibration_file;  ///< comedi soft-calibration file (empty: the device default)
+  std::vector<std::pair<std::string, DaqInputSpec>> inputs;
+  std::vector<std::pair<std::string, DaqChannelSpec>> outputs;
+};
+/// The rig file's `safety:` section (policies warn | hold | stop, docs/runtime.md).
+struct SafetySpec {
+  std::string schedule_current = "refuse";  ///< refuse | clamp a schedule above the limits
+  std::string temperature = "stop";         ///< estimate (2.39) above limits.max_temperature_C
+  std::string sensor_range = "stop";
+  std::string sensor_jump = "stop";
+  std::string sensor_stuck = "warn";
+  int stuck_ticks = 0;                      ///< 0: 2 s of samples, at least 40
+  double stuck_min_change_A = 0.2;
+  std::string tracking_error = "warn";
+  std::vector<std::optional<double>> max_tracking_error;  ///< per output, file units
+  std::string overruns = "stop";
+  int max_overruns = 10;
+  std::string daq_error = "stop";
+  double estimate_tau_s = 0, estimate_c_K_per_A2 = 0;  ///< lumped estimate where no wire: section
 };
 
 struct Rig {
@@ -112,11 +176,14 @@ struct Rig {
   Prestrain prestrain;            ///< differential, finger, beam
   std::optional<FingerParameters> finger;
   std::optional<BeamParameters> beam;   ///< beam and frame (four identical beams)
+  std::optional<CameraParameters> camera;  ///< frame: the `camera:` section, if present
 
   std::vector<PiGains> pi;              ///< one per channel
   std::vector<SensorParameters> sensors; ///< one per measured output
   Mismatch mismatch;
   std::vector<std::string> assumptions;
+  std::optional<DaqSpec> daq;           ///< `daq:` (the runtime's hardware mapping)
+  SafetySpec safety;                    ///< `safety:` (defaults when absent)
 
   int channel_count() const;
   int output_count() const;
