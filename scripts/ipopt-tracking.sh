@@ -1,9 +1,16 @@
 #!/usr/bin/env bash
-# Issue 5's table: on the simulated rigs with their default mismatch, sawtooth / sinusoid / block
-# of 1.5 mm at periods 5, 10, 15 s: RMS tracking error (mm, last two periods) for PI alone, the
-# thesis open loop + PI, Ipopt + PI and Ipopt alone, and the Ipopt schedule's own predicted RMS
-# on the model (what the optimiser could reach without mismatch). Usage:
-#   scripts/ipopt-tracking.sh [rig ...]        (default: mass bias-spring differential)
+# Issue 5's table: on the simulated rigs with their default mismatch, RMS tracking error over the
+# last two periods for PI alone, the thesis open loop + PI, Ipopt + PI and Ipopt alone, and the
+# thesis open loop's and the Ipopt schedule's own predicted RMS on the model (what the optimiser
+# could reach without mismatch); last column the Ipopt wall time.
+#  - mass, bias-spring, differential: sawtooth / sinusoid / block of 1.5 mm at periods 5, 10, 15 s,
+#    four periods; error in mm;
+#  - finger: sinusoids of 0.2 rad on joint 1 and on joint 2 (§4.7.1) and the tip circle 4.12, all
+#    at T = 20 s, three periods; error in degrees, RMS over both joints and all samples;
+#  - frame: saddle with sawtooth and sinusoid curvature of 0.2 1/m (Table 5.10) at 10 s, three
+#    periods; error in 1/m, RMS over all four beams and all samples.
+# Usage:
+#   scripts/ipopt-tracking.sh [rig ...]   (default: mass bias-spring differential finger frame)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -11,50 +18,72 @@ smactl=${SMACTL:-build/bin/smactl}
 work=out/ipopt-tracking
 mkdir -p "$work"
 rigs=("$@")
-[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential)
+[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential finger frame)
 
+# rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
+# periods, pooled over every output column (both joints, all four beams), times SCALE
 rms() {
-  awk -F, -v period="$2" '
+  awk -F, -v period="$2" -v kind="$3" -v scale="$4" -v fmt="$5" '
     /^#/ {next}
-    !hdr {for (i = 1; i <= NF; i++) col[$i] = i; hdr = 1; next}
-    {t[n] = $1; e[n] = $col["ref_q_mm"] - $col["true_q_mm"]; n++}
+    !hdr {for (i = 1; i <= NF; i++) if ($i ~ /^ref_/) {name = substr($i, 5)
+            for (j = 1; j <= NF; j++) if ($j == kind "_" name) {k++; r[k] = i; c[k] = j}}
+          hdr = 1; next}
+    {t[n] = $1; for (i = 1; i <= k; i++) e[i, n] = $r[i] - $c[i]; n++}
     END {t_end = t[n-1]; s = 0; m = 0
-         for (i = 0; i < n; i++) if (t[i] > t_end - 2 * period + 1e-9) {s += e[i]^2; m++}
-         printf "%.3f", sqrt(s / m)}' "$1"
+         for (j = 0; j < n; j++) if (t[j] > t_end - 2 * period + 1e-9)
+           for (i = 1; i <= k; i++) {s += e[i, j]^2; m++}
+         printf fmt, scale * sqrt(s / m)}' "$1"
 }
-pred_rms() {
-  awk -F, -v period="$2" '
-    /^#/ {next}
-    !hdr {for (i = 1; i <= NF; i++) col[$i] = i; hdr = 1; next}
-    {t[n] = $1; e[n] = $col["ref_q_mm"] - $col["pred_q_mm"]; n++}
-    END {t_end = t[n-1]; s = 0; m = 0
-         for (i = 0; i < n; i++) if (t[i] > t_end - 2 * period + 1e-9) {s += e[i]^2; m++}
-         printf "%.3f", sqrt(s / m)}' "$1"
+# row RIG LABEL PERIOD BASE SCALE FORMAT: schedules and simulations of BASE-traj.csv, one table row
+row() {
+  local rig=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode
+  "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-inv.csv" >/dev/null
+  start=$(date +%s.%N)
+  "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
+  secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", b - a}')
+  for mode in pi ol+pi; do
+    "$smactl" simulate --rig "$rig" --schedule "$b-inv.csv" --controller "$mode" -o "$b-inv-$mode.csv" >/dev/null
+  done
+  for mode in ol ol+pi; do
+    "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --controller "$mode" -o "$b-ipopt-$mode.csv" >/dev/null
+  done
+  echo "| $rig | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $secs |"
 }
 
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt s |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"
 for rig in "${rigs[@]}"; do
   case $rig in
-    mass | bias-spring) offset=6.0 ;;
-    differential) offset=3.8 ;;
+    mass | bias-spring | differential)
+      [ "$rig" = differential ] && offset=3.8 || offset=6.0
+      for shape in sawtooth sinusoid block; do
+        for period in 5 10 15; do
+          b=$work/$rig-$shape-$period
+          "$smactl" trajectory --rig "$rig" --shape "$shape" --amplitude 1.5 --offset "$offset" \
+            --period "$period" --duration $((4 * period)) -o "$b-traj.csv" >/dev/null
+          row "$rig" "$shape" "$period" "$b" 1 %.3f
+        done
+      done ;;
+    finger)  # errors in degrees
+      period=20
+      for joint in phi1 phi2; do
+        b=$work/finger-$joint-sinusoid-$period
+        "$smactl" trajectory --rig finger --shape sinusoid --output-column "${joint}_rad" --amplitude 0.2 \
+          --period "$period" --duration $((3 * period)) -o "$b-traj.csv" >/dev/null
+        row finger "$joint sinusoid 0.2 rad" "$period" "$b" 57.29578 %.3f
+      done
+      b=$work/finger-circle-$period
+      "$smactl" trajectory --rig finger --shape circle --period "$period" --duration $((3 * period)) \
+        -o "$b-traj.csv" >/dev/null
+      row finger "tip circle 4.12" "$period" "$b" 57.29578 %.3f ;;
+    frame)  # errors in 1/m
+      period=10
+      for wave in saddle-sawtooth saddle-sinusoid; do
+        b=$work/frame-$wave-$period
+        "$smactl" trajectory --rig frame --shape "frame-${wave%-*}" --waveform "${wave#*-}" --amplitude 0.2 \
+          --period "$period" --duration $((3 * period)) -o "$b-traj.csv" >/dev/null
+        row frame "${wave%-*} ${wave#*-} 0.2 1/m" "$period" "$b" 1 %.4f
+      done ;;
+    *) echo "unknown rig $rig (mass, bias-spring, differential, finger, frame)" >&2; exit 2 ;;
   esac
-  for shape in sawtooth sinusoid block; do
-    for period in 5 10 15; do
-      b=$work/$rig-$shape-$period
-      "$smactl" trajectory --rig "$rig" --shape "$shape" --amplitude 1.5 --offset "$offset" \
-        --period "$period" --duration $((4 * period)) -o "$b-traj.csv" >/dev/null
-      "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-inv.csv" >/dev/null
-      start=$(date +%s.%N)
-      "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
-      secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", b - a}')
-      for mode in pi ol+pi; do
-        "$smactl" simulate --rig "$rig" --schedule "$b-inv.csv" --controller "$mode" -o "$b-inv-$mode.csv" >/dev/null
-      done
-      for mode in ol ol+pi; do
-        "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --controller "$mode" -o "$b-ipopt-$mode.csv" >/dev/null
-      done
-      echo "| $rig | $shape | $period | $(rms "$b-inv-pi.csv" "$period") | $(rms "$b-inv-ol+pi.csv" "$period") | $(rms "$b-ipopt-ol+pi.csv" "$period") | $(rms "$b-ipopt-ol.csv" "$period") | $(pred_rms "$b-inv.csv" "$period") | $(pred_rms "$b-ipopt.csv" "$period") | $secs |"
-    done
-  done
 done
