@@ -21,3 +21,5 @@ target_link_libraries(smactl-run PRIVATE smactl::runtime_core smactl::runtime_si
 # `smactl camera` (issue 9, docs/camera.md): the frame's camera shape measurement.
 target_sources(smactl PRIVATE cmd_camera.cpp)
 target_link_libraries(smactl PRIVATE smactl::runtime_camera)
+# `run --camera` (issue 9): the camera as the frame rig's sensor, in smactl-run too.
+target_link_libraries(smactl-run PRIVATE smactl::runtime_camera)

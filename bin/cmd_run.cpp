@@ -1,10 +1,13 @@
 // `smactl run --rig R --schedule S --daq sim|sim-remote[:[HOST:]PORT]|comedi:/dev/comediN -o run.csv`
 // (docs/runtime.md): validates the schedule, opens the DAQ, plays the schedule through the
-// runtime loop, prints the summary. Also built into the small `smactl-run` executable, which
+// runtime loop, prints the summary. `--camera dir:PATH|v4l2:/dev/videoN|synthetic` (frame rigs,
+// docs/camera.md) takes the four curvatures from the camera instead of the DAQ's inputs. Also built into the small `smactl-run` executable, which
 // links only the runtime targets (no Ipopt, Ceres or NLopt).
 #include "commands.hpp"
 
 #include <smactl/models/virtual_rig.hpp>
+#include <smactl/runtime/camera/camera_daq.hpp>
+#include <smactl/runtime/camera/from_rig.hpp>
 #include <smactl/runtime/comedi_daq.hpp>
 #include <smactl/runtime/fault_daq.hpp>
 #include <smactl/runtime/log_sink.hpp>
@@ -26,10 +29,11 @@ namespace {
 namespace rt = smactl::runtime;
 namespace md = smactl::models;
 namespace tr = smactl::trajectories;
+namespace cam = smactl::runtime::camera;
 
 struct RunOptions {
   std::string rig, schedule, output, daq = "sim", pace = "simulated", controller = "ol+pi";
-  std::string schedule_current;
+  std::string schedule_current, camera;
   std::vector<std::string> faults;
   double timeout_s = 0.2;
   bool realtime = false, json = false;
@@ -40,6 +44,7 @@ nlohmann::ordered_json summary_json(const rt::RunSummary& s, const RunOptions& o
   j["rig"] = rig;
   j["schedule"] = o.schedule;
   j["daq"] = o.daq;
+  if (!o.camera.empty()) j["camera"] = o.camera;
   j["output"] = o.output;
   j["controller"] = o.controller;
   j["completed"] = s.completed;
@@ -63,6 +68,49 @@ nlohmann::ordered_json summary_json(const rt::RunSummary& s, const RunOptions& o
   return j;
 }
 
+/// The camera of --camera, opened on its first frame (throws UserError naming the value).
+struct RunCamera {
+  std::unique_ptr<cam::ImageSource> source;
+  std::unique_ptr<cam::CameraCurvatureSensor> sensor;
+  bool replay = false;
+};
+
+RunCamera open_run_camera(const RunOptions& o, const md::Rig& rig) {
+  const std::string& spec = o.camera;
+  const std::string what = "--camera '" + spec + "'";
+  const bool dir = spec.rfind("dir:", 0) == 0, v4l2 = spec.rfind("v4l2:", 0) == 0, synthetic = spec == "synthetic";
+  if (!dir && !v4l2 && !synthetic) throw UserError(what + ": expected dir:PATH, v4l2:/dev/videoN or synthetic");
+  if (rig.type != md::RigType::frame) {
+    throw UserError(what + ": rig '" + rig.name + "' (" + rig.source + ") is a " + md::to_string(rig.type) +
+                    " rig; the camera measures the four curvatures of a frame rig (examples/rigs/frame.yaml)");
+  }
+  if (synthetic && o.daq != "sim") {
+    throw UserError(what + ": the synthetic camera renders the simulated plant's true shape; it needs --daq sim, not '" +
+                    o.daq + "'");
+  }
+  RunCamera c;
+  try {
+    const cam::CameraGeometry g = cam::camera_geometry(rig);
+    if (dir) {
+      const std::string path = spec.substr(4);
+      if (path.empty()) throw UserError(what + ": dir: needs a directory of frames (dir:PATH)");
+      c.source = std::make_unique<cam::DirectorySource>(path);
+      c.replay = true;
+    } else if (v4l2) {
+      const std::string dev = spec.substr(5);
+      if (dev.rfind("/dev/", 0) != 0) throw UserError(what + ": expected v4l2:/dev/videoN");
+      c.source = std::make_unique<cam::V4L2Source>(dev, g.width_px, g.height_px);
+    } else {
+      c.source = std::make_unique<cam::SyntheticSource>(g, cam::RenderOptions{});  // flat frame to start
+    }
+    c.sensor = std::make_unique<cam::CameraCurvatureSensor>(g, cam::detector_config(rig));
+    c.sensor->open(*c.source);
+  } catch (const cam::CameraError& e) {
+    throw UserError(what + ": " + e.what());
+  }
+  return c;
+}
+
 void run_run(const RunOptions& o) {
   const md::Rig rig = [&] {
     try {
@@ -82,7 +130,9 @@ void run_run(const RunOptions& o) {
   if (!o.schedule_current.empty()) {
     cfg.safety.schedule_current = o.schedule_current == "clamp" ? rt::SchedulePolicy::clamp : rt::SchedulePolicy::refuse;
   }
-  // the schedule first: refused before anything touches the DAQ
+  // the camera's value and rig next, then the schedule: refused before anything touches the DAQ
+  RunCamera camera;
+  if (!o.camera.empty()) camera = open_run_camera(o, rig);
   rt::ScheduleData data;
   try {
     data = rt::schedule_data(tr::read_schedule_file(o.schedule), cfg);
@@ -131,7 +181,10 @@ void run_run(const RunOptions& o) {
   if (!faults.empty() && o.daq.rfind("comedi", 0) == 0) throw UserError("--fault: only for the sim backends");
   std::unique_ptr<rt::Daq> faulty;
   if (!faults.empty()) faulty = std::make_unique<rt::FaultInjectingDaq>(*backend, faults);
-  rt::Daq& daq = faulty ? *faulty : *backend;
+  rt::Daq& inner = faulty ? *faulty : *backend;
+  std::unique_ptr<cam::CameraDaq> camera_daq;
+  if (camera.sensor) camera_daq = std::make_unique<cam::CameraDaq>(inner, *camera.sensor, *camera.source, camera.replay);
+  rt::Daq& daq = camera_daq ? static_cast<rt::Daq&>(*camera_daq) : inner;
   if (daq.open() != rt::DaqStatus::ok) throw UserError(daq.error_message());
 
   rt::install_stop_signals();
@@ -142,7 +195,9 @@ void run_run(const RunOptions& o) {
   {
     std::unique_ptr<rt::CsvLogSink> sink;
     try {
-      sink = std::make_unique<rt::CsvLogSink>(o.output, rt::run_log_metadata(rig, o.schedule));
+      auto meta = rt::run_log_metadata(rig, o.schedule);
+      if (!o.camera.empty()) meta.emplace_back("camera", o.camera + " (meas_curvatureN_per_m from the camera)");
+      sink = std::make_unique<rt::CsvLogSink>(o.output, meta);
     } catch (const std::runtime_error& e) {
       daq.close();
       throw UserError(e.what());
@@ -162,12 +217,16 @@ void run_run(const RunOptions& o) {
     if (!sink->ok()) throw UserError(o.output + ": writing the run log failed");
   }
   for (const std::string& w : s.warnings) std::cerr << "smactl run: warning: " << w << "\n";
-  const nlohmann::ordered_json j = summary_json(s, o, rig.name);
+  nlohmann::ordered_json j = summary_json(s, o, rig.name);
+  if (camera_daq) j["camera_rescans"] = camera_daq->rescans();
   if (o.json) {
     std::cout << j.dump() << "\n";
   } else {
     std::cout << "run: rig '" << rig.name << "' on " << o.daq << ", " << s.ticks << "/" << s.schedule_rows
               << " ticks at " << rig.sample_rate_Hz << " Hz -> " << o.output << ": " << s.outcome << "\n";
+    if (camera_daq) {
+      std::cout << "  curvatures from camera " << o.camera << " (" << camera_daq->rescans() << " full rescans)\n";
+    }
     for (const rt::TrackingSummary& t : s.tracking) {
       std::cout << "  tracking error " << t.output << " (measured): RMS " << t.rms << ", max " << t.max_abs << "\n";
     }
@@ -201,6 +260,10 @@ void add_run_commands(CLI::App& app) {
   r->add_option("--fault", o->faults,
                 "Inject a fault on a sim backend: read-error@TICK, write-error@TICK, stuck@TICK, jump@TICK:VALUE_SI, "
                 "stall@TICK:SECONDS ([xCOUNT] after TICK repeats it)");
+  r->add_option("--camera", o->camera,
+                "Frame rigs: curvatures from the camera instead of the DAQ: dir:PATH (replay *.pgm/*.png frames, "
+                "one per tick), v4l2:/dev/videoN, or synthetic (renders the simulated plant's true shape each tick: "
+                "only with --daq sim)");
   r->add_option("--timeout-s", o->timeout_s, "sim-remote: reply timeout")->check(CLI::PositiveNumber)->capture_default_str();
   r->add_flag("--realtime", o->realtime, "SCHED_FIFO and mlockall (warns and continues when not permitted)");
   r->add_option("-o,--output", o->output, "Run log CSV")->required();

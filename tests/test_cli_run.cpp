@@ -5,6 +5,8 @@
 // line, and the link of smactl-run (no Ipopt, Ceres or NLopt). Schedules last 2-3 s.
 #include "cli_helpers.hpp"
 
+#include <smactl/trajectories/csv.hpp>
+
 #include <nlohmann/json.hpp>
 
 #include <signal.h>
@@ -25,6 +27,7 @@ using smactl::cli_test::quote;
 using smactl::cli_test::read_text;
 using smactl::cli_test::write_text;
 namespace fs = std::filesystem;
+namespace tr = smactl::trajectories;
 
 /// A hand-made schedule for the mass rig: ref at rest (8.09 mm), current 0 then a ramp.
 std::string ramp_schedule(double rate_Hz, double duration_s, const std::string& rig = "mass",
@@ -313,3 +316,76 @@ TEST_F(CliRun, SmactlRunLinksNoIpoptCeresOrNlopt) {
 }
 
 }  // namespace
+
+// `run --camera` (issue 9, docs/camera.md): the frame rig's curvatures from replayed camera
+// frames. Six frames rendered by `smactl camera render`; the run's meas_curvatureN_per_m must be
+// what `smactl camera measure` reports for the same frames (same detector and reconstruction:
+// equal up to the 17 significant digits both logs print, 1e-12 1/m).
+TEST_F(CliRun, CameraReplayGivesTheFrameCurvatures) {
+  write_text(path("shapes.csv"),
+             "time_s,curvature1_per_m,curvature2_per_m,curvature3_per_m,curvature4_per_m\n"
+             "0,0,0,0,0\n0.05,0.05,0.02,0.05,0.02\n0.1,0.1,0.05,0.1,0.05\n0.15,0.15,0.1,0.15,0.1\n"
+             "0.2,0.2,-0.1,0.2,-0.1\n0.25,0.1,0,0.1,0\n");
+  ASSERT_EQ(smactl("camera render --curvatures " + qpath("shapes.csv") + " -o " + qpath("frames")).exit_code, 0);
+  const auto m = smactl("camera measure --images " + qpath("frames") + " -o " + qpath("meas.csv"));
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  std::string sched = "# format: smactl-schedule/1\n# rig: frame\n# sample_rate_Hz: 20\n"
+                      "time_s,current_beam1_A,current_beam2_A,current_beam3_A,current_beam4_A\n";
+  for (int k = 0; k < 6; ++k) sched += std::to_string(0.05 * k) + (k == 2 || k == 3 ? ",0.1,0,0,0\n" : ",0,0,0,0\n");
+  write_text(path("frame.csv"), sched);
+  const std::string args = "run --rig frame --schedule " + qpath("frame.csv") + " --daq sim --controller ol ";
+  const tr::CsvTable meas = tr::read_csv_file(path("meas.csv").string());
+  for (const bool small : {false, true}) {
+    const std::string log = small ? "run-small.csv" : "run.csv";
+    const auto cmd = args + "--camera dir:" + qpath("frames") + " -o " + qpath(log) + " --json";
+    const auto r = small ? run_bin(cmd) : smactl(cmd);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["ticks"], 6);
+    EXPECT_EQ(j["camera"], "dir:" + path("frames").string());
+    // the run log has nan references (--controller ol): read_csv refuses those, so split by hand
+    std::vector<std::vector<std::string>> run;
+    std::istringstream in(read_text(path(log)));
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      run.push_back(cells);
+    }
+    ASSERT_EQ(run.size(), meas.rows.size() + 1);
+    ASSERT_EQ(meas.rows.size(), 6u);
+    const auto col = [&](const std::string& name) {
+      const auto at = std::find(run[0].begin(), run[0].end(), name);
+      EXPECT_NE(at, run[0].end()) << name;
+      return static_cast<std::size_t>(at - run[0].begin());
+    };
+    double max_abs = 0;
+    for (std::size_t k = 0; k < meas.rows.size(); ++k) {
+      for (int b = 1; b <= 4; ++b) {
+        const double want = meas.rows[k][meas.require("curvature" + std::to_string(b) + "_per_m")];
+        max_abs = std::max(max_abs, std::abs(want));
+        EXPECT_NEAR(std::stod(run[k + 1][col("meas_curvature" + std::to_string(b) + "_per_m")]), want, 1e-12)
+            << log << " tick " << k << " beam " << b;
+      }
+    }
+    EXPECT_GT(max_abs, 0.15) << "the frames must show the rendered shapes (up to 0.2 1/m)";
+  }
+  // a bad value, a rig the camera cannot measure, a camera that is not there: each named
+  const auto bad = smactl(args + "--camera bogus -o " + qpath("x.csv"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_CONTAINS(bad.err, "--camera 'bogus': expected dir:PATH, v4l2:/dev/videoN or synthetic");
+  write_text(path("mass.csv"), ramp_schedule(20, 1.0));
+  const auto mass = run_bin("run --rig mass --schedule " + qpath("mass.csv") + " --camera dir:" + qpath("frames") +
+                            " -o " + qpath("x.csv"));
+  EXPECT_EQ(mass.exit_code, 1);
+  EXPECT_CONTAINS(mass.err, "rig 'mass'");
+  EXPECT_CONTAINS(mass.err, "the camera measures the four curvatures of a frame rig");
+  if (!fs::exists("/dev/video9")) {
+    const auto dev = smactl(args + "--camera v4l2:/dev/video9 -o " + qpath("x.csv"));
+    EXPECT_EQ(dev.exit_code, 1);
+    EXPECT_CONTAINS(dev.err, "--camera 'v4l2:/dev/video9'");
+    EXPECT_CONTAINS(dev.err, "/dev/video9");
+  }
+  EXPECT_FALSE(fs::exists(path("x.csv"))) << "refused before a log is opened";
+}

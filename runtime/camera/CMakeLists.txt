@@ -11,10 +11,12 @@ add_library(smactl_runtime_camera
   src/v4l2.cpp
   src/sensor.cpp
   src/calibrate.cpp
+  src/camera_daq.cpp
 )
 add_library(smactl::runtime_camera ALIAS smactl_runtime_camera)
 target_include_directories(smactl_runtime_camera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(smactl_runtime_camera PUBLIC Eigen3::Eigen)
+# camera_daq.cpp: the camera as the runtime's curvature sensor (a DAQ decorator, smactl run --camera)
+target_link_libraries(smactl_runtime_camera PUBLIC Eigen3::Eigen smactl_runtime_core)
 find_package(PNG QUIET)
 if(PNG_FOUND)
   target_link_libraries(smactl_runtime_camera PRIVATE PNG::PNG)
