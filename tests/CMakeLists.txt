@@ -56,6 +56,13 @@ target_link_libraries(smactl_camera_tests PRIVATE smactl::runtime_camera smactl:
   smactl::runtime GTest::gtest_main)
 target_compile_definitions(smactl_camera_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_camera_tests DISCOVERY_TIMEOUT 60)
+# Counting operator new/delete: CameraDaq::read in the runtime's loop does not allocate (its own executable).
+add_executable(smactl_camera_alloc_tests test_camera_alloc.cpp)
+target_link_libraries(smactl_camera_alloc_tests PRIVATE smactl::runtime_camera smactl::models
+  smactl::runtime_core smactl::runtime_sim GTest::gtest_main)
+# the replacement operator new/delete are malloc/free underneath: GCC sees new paired with free
+target_compile_options(smactl_camera_alloc_tests PRIVATE -Wno-mismatched-new-delete)
+gtest_discover_tests(smactl_camera_alloc_tests DISCOVERY_TIMEOUT 60)
 add_executable(smactl_cli_camera_tests test_cli_camera.cpp)
 target_link_libraries(smactl_cli_camera_tests PRIVATE smactl::trajectories nlohmann_json::nlohmann_json
   GTest::gtest_main)

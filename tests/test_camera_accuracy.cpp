@@ -7,10 +7,12 @@
 #include <smactl/runtime/camera/sensor.hpp>
 #include <smactl/runtime/pi.hpp>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -109,7 +111,8 @@ const cam::CameraGeometry& geometry() {
 // marker on a black background is scanned", i.e. no grey-level noise, the marker at a random
 // sub-pixel position. So: noise-free renders, the frame moved rigidly by +-1 mm (several
 // pixels) between frames, 120 frames x 8 markers.
-// Thesis: 19 um in P1, P2 and w; 14 um (13.4 before rounding) in P3. For the curvature the
+// Thesis: 19 um in P1, P2 and w; 14 um (13.4 before rounding) in P3 (asserted in the next test,
+// against the propagation that explains why it comes out at 17.4 um). For the curvature the
 // thesis prints 1.7e-4 1/m, but its own 5.40 with independent 19 um errors in w gives
 // 4 sqrt(6) 19 um / L^2 = 1.69e-2 1/m: the mantissa matches, the exponent does not (a misprint or
 // an OCR loss); we assert the value 5.40 gives and leave the printed one in this comment.
@@ -130,16 +133,178 @@ TEST(CameraAccuracy, DiscretisationErrorMatchesSection552) {
   EXPECT_NEAR(s.psi_per_m, psi_552, 0.25 * psi_552);
 }
 
-// P3 against the thesis's 14 um (13.4 before rounding), same run and tolerance. DISABLED: it
-// comes out at 17.7 um, +32 %. Likely cause (not fitted away): the v centre of 5.35 averages
-// over the marker image's columns, and at 45 deg the image is only cos 45 = 0.71 as wide as
-// Peters' head-on circle, which raises that error by about 1/sqrt(0.71) = 1.19 (15.9 um).
-TEST(CameraAccuracy, DISABLED_DiscretisationErrorP3MatchesSection552) {
+namespace {
+
+/// d P / d(image coordinates) of the least squares 5.37-5.38 at `im`: 3 x 4, columns x, y,
+/// x', y' (direct and mirror view), in metres of P per metre on the CCD. Central differences
+/// of reconstruct() itself, so it is the linearisation of exactly what the measurement does.
+Eigen::Matrix<double, 3, 4> reconstruction_jacobian(const cam::CameraGeometry& g,
+                                                    const cam::MarkerImages& im) {
+  Eigen::Matrix<double, 3, 4> J;
+  const double h = 1e-4;  // px; reconstruct() is smooth, rounding is ~1e-12 px here
+  for (int k = 0; k < 4; ++k) {
+    cam::MarkerImages a = im, b = im;
+    double* const ca[4] = {&a.x_px, &a.y_px, &a.xm_px, &a.ym_px};
+    double* const cb[4] = {&b.x_px, &b.y_px, &b.xm_px, &b.ym_px};
+    *ca[k] += h;
+    *cb[k] -= h;
+    const cam::Vec3 pa = cam::reconstruct(g, a), pb = cam::reconstruct(g, b);
+    for (int i = 0; i < 3; ++i) J(i, k) = (pa[i] - pb[i]) / (2 * h * g.pixel_size_m);
+  }
+  return J;
+}
+
+/// Extents on the CCD (m) of marker disc P's images across x and y: {x, y, x', y'} of both
+/// views, from 3600 points of its rim (a disc of d_m in the frame plane, as the renderer draws).
+std::array<double, 4> image_extents_m(const cam::CameraGeometry& g, const cam::Vec3& P) {
+  const double c = std::cos(g.frame_angle_rad), s = std::sin(g.frame_angle_rad),
+               r = 0.5 * g.marker_diameter_m;
+  std::array<double, 4> lo, hi;
+  lo.fill(1e300);
+  hi.fill(-1e300);
+  for (int k = 0; k < 3600; ++k) {
+    const double ph = 2 * M_PI * k / 3600;
+    const cam::MarkerImages im = cam::project(
+        g, {P[0] + r * std::cos(ph) * c, P[1] + r * std::cos(ph) * s, P[2] + r * std::sin(ph)});
+    const double v[4] = {im.x_px, im.y_px, im.xm_px, im.ym_px};
+    for (int i = 0; i < 4; ++i) {
+      lo[i] = std::min(lo[i], v[i]);
+      hi[i] = std::max(hi[i], v[i]);
+    }
+  }
+  std::array<double, 4> e;
+  for (int i = 0; i < 4; ++i) e[i] = (hi[i] - lo[i]) * g.pixel_size_m;
+  return e;
+}
+
+/// Peters' discretisation error of one centre coordinate of 5.35 (m on the CCD) when the
+/// marker image extends `across_m` across the pixel lines that coordinate averages over:
+/// sqrt(d_p^3 / (22 across)), which is 5.41 for a head-on circle (across = B d_m / S).
+double peters_sigma_m(const cam::CameraGeometry& g, double across_m) {
+  return std::sqrt(std::pow(g.pixel_size_m, 3) / (22.0 * across_m));
+}
+
+struct Propagated {
+  double p12_m = 0, p3_m = 0;  ///< rms over the markers of the linearised sigma (5.38)
+};
+
+/// Image-coordinate errors, independent, of sigma sig(m) = {x, y, x', y'} (m on the CCD),
+/// through the Jacobian of 5.37-5.38 at each marker of the shape psi; pooled like Pooled.
+template <class Sigma>
+Propagated propagate(const cam::CameraGeometry& g, const std::array<double, 4>& psi, Sigma&& sig) {
+  const auto P = cam::marker_positions(g, psi);
+  double v12 = 0, v3 = 0;
+  for (int m = 0; m < cam::kMarkers; ++m) {
+    const auto J = reconstruction_jacobian(g, cam::project(g, P[m]));
+    const std::array<double, 4> s = sig(P[m]);
+    const Eigen::Vector4d var(s[0] * s[0], s[1] * s[1], s[2] * s[2], s[3] * s[3]);
+    const Eigen::Matrix3d C = J * var.asDiagonal() * J.transpose();
+    v12 += C(0, 0) + C(1, 1);
+    v3 += C(2, 2);
+  }
+  return {std::sqrt(v12 / (2 * cam::kMarkers)), std::sqrt(v3 / cam::kMarkers)};
+}
+
+}  // namespace
+
+// Why P3 is not §5.5.2's 14 um. The thesis: "For large values of S/B (~34.6), the standard
+// deviation for P_m1, P_m2 is approximately S/B sigma_u, while for P_m3 it is S/(sqrt2 B)
+// sigma_u" = 18.9 and 13.4 um with sigma_u = 0.547 um (5.41). Measured on our renders (same run
+// as DiscretisationErrorMatchesSection552): P1, P2 20.4 um, P3 17.4 um (+30 % on 13.4).
+// (1) The thesis's propagation step holds for this geometry: the exact linearisation of our
+//     5.36-5.38 (frame at 45 deg, markers 1650-1810 mm from the lenses, unweighted 4 x 3 least
+//     squares) with an isotropic 0.547 um gives 18.9 and 13.39 um. Asserted within 2 %: the
+//     neglected terms are of order P/S ~ 5 % per marker (P1 19.0-19.8, P2 18.0-18.8 um) and
+//     cancel in the pool; 0.1 % is left.
+// (2) What does not hold is one sigma_u for both image coordinates. 5.41 is Peters' figure for
+//     a head-on circle; a 5.35 centre coordinate averages over the pixel lines across the image,
+//     so its error goes with the extent across them: sigma_x ~ 1/sqrt(extent in y), sigma_y ~
+//     1/sqrt(extent in x) (peters_sigma_m; CameraAccuracy.CentreErrorFollows541AcrossTheLines
+//     checks this on plain discs and ellipses). The frame stands at 45 deg to both views, so the
+//     marker images are only ~0.71 as wide (x: 12-14 px) as they are high (y: 18-19 px): sigma_y =
+//     0.62-0.68 um instead of 0.547, and P3, which comes from y and y' alone, rises to 15.96 um
+//     (P1, P2, from x and x', stay at 18.9). This is what the thesis's own 5.41 predicts for its
+//     own 45 deg set-up; its 14 um uses the head-on value for both coordinates.
+// (3) Asserted: measured P3 against that propagation, 25 % (the tolerance of the other §5.5.2
+//     comparisons; the pooled sigma's sampling error is 3.2 %). The remaining +9 % is about the
+//     excess P1, P2 show over 5.41 (+8 %): for one fixed marker image size the discretisation
+//     error departs from Peters' size-averaged formula (-13 % to +31 % in four sizes tried:
+//     lattice effects; the 16 images here come in six sizes, three per view, and their own
+//     sigmas range 0.38-0.81 um), plus +3 % from the y and y' errors being correlated when the
+//     frame moves rigidly (both views see the same P3 shift).
+// Numbers: thesis (approximation) 13.4 um; exact propagation of the thesis's isotropic sigma_u
+// 13.39 um; exact propagation of 5.41 per image direction 15.96 um; measured 17.4 um.
+TEST(CameraAccuracy, DiscretisationErrorP3MatchesSection552PropagatedPerImageDirection) {
+  const cam::CameraGeometry& g = geometry();
   const std::array<double, 4> sphere = {0.1, 0.1, 0.1, 0.1};
-  const Spread s = measure_spread(geometry(), sphere, 0.0, 1e-3, 120, 11);
-  const double su = cam::discretisation_sigma_m(geometry());
-  const double SB = geometry().distance_S_m / geometry().lens_to_ccd_B_m;
-  EXPECT_NEAR(s.p3_m, SB * su / std::sqrt(2.0), 0.25 * SB * su / std::sqrt(2.0));
+  const double su = cam::discretisation_sigma_m(g);  // 5.41: 0.547 um
+  const double SB = g.distance_S_m / g.lens_to_ccd_B_m;
+  const Propagated iso = propagate(g, sphere, [&](const cam::Vec3&) {
+    return std::array<double, 4>{su, su, su, su};
+  });
+  const Propagated dir = propagate(g, sphere, [&](const cam::Vec3& P) {
+    const auto e = image_extents_m(g, P);  // x, y, x', y'
+    return std::array<double, 4>{peters_sigma_m(g, e[1]), peters_sigma_m(g, e[0]),
+                                 peters_sigma_m(g, e[3]), peters_sigma_m(g, e[2])};
+  });
+  const Spread s = measure_spread(g, sphere, 0.0, 1e-3, 120, 11);
+  std::cout << "P3: thesis S/(sqrt2 B) sigma_u " << SB * su / std::sqrt(2.0) * 1e6
+            << " um; exact propagation, isotropic sigma_u " << iso.p3_m * 1e6
+            << " um; per image direction " << dir.p3_m * 1e6 << " um; measured " << s.p3_m * 1e6
+            << " um (P1,P2: " << SB * su * 1e6 << ", " << iso.p12_m * 1e6 << ", " << dir.p12_m * 1e6
+            << ", " << s.p12_m * 1e6 << " um)\n";
+  ::testing::Test::RecordProperty("P3_thesis_um", std::to_string(SB * su / std::sqrt(2.0) * 1e6));
+  ::testing::Test::RecordProperty("P3_propagated_isotropic_um", std::to_string(iso.p3_m * 1e6));
+  ::testing::Test::RecordProperty("P3_propagated_per_direction_um", std::to_string(dir.p3_m * 1e6));
+  ::testing::Test::RecordProperty("P3_measured_um", std::to_string(s.p3_m * 1e6));
+  EXPECT_NEAR(iso.p12_m, SB * su, 0.02 * SB * su);                                   // (1)
+  EXPECT_NEAR(iso.p3_m, SB * su / std::sqrt(2.0), 0.02 * SB * su / std::sqrt(2.0));  // (1)
+  EXPECT_NEAR(s.p3_m, dir.p3_m, 0.25 * dir.p3_m);                                    // (3)
+  EXPECT_NEAR(s.p12_m, dir.p12_m, 0.25 * dir.p12_m);
+}
+
+// The premise of (2) above, on the 5.35 centre alone: a marker image rendered as a perfect
+// white ellipse on black (pixel = marker when its centre lies inside: the thresholded image of
+// 5.41), x extent sx D, y extent D, D uniform in 16-22 px (Peters' formula is an average over
+// sizes: for one size the error swings by +-30 %), 20000 random sub-pixel positions. Peters:
+// sigma_x = sqrt(1/(22 D_y)), sigma_y = sqrt(1/(22 D_x)) px. Tolerance 10 % (chosen before the
+// run; sampling error 0.5 %, Peters' derivation treats the line ends as independent). Measured:
+// head-on circle x 1.01, y 1.01 of Peters (so 5.35 here is 5.41's estimator); ellipse at
+// 45 deg (sx = 0.71) x 1.06, y 1.01: y's error is 1.13 x x's.
+TEST(CameraAccuracy, CentreErrorFollows541AcrossTheLines) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u01(0, 1);
+  constexpr int W = 40;
+  std::vector<std::uint8_t> px(W * W);
+  for (double sx : {1.0, std::cos(M_PI / 4)}) {
+    const int n = 20000;
+    double ex = 0, ex2 = 0, ey = 0, ey2 = 0, peters_x = 0, peters_y = 0;
+    for (int k = 0; k < n; ++k) {
+      const double D = 16 + 6 * u01(rng), cx = 20 + u01(rng), cy = 20 + u01(rng);
+      const double rx = 0.5 * D * sx, ry = 0.5 * D;
+      peters_x += 1 / (22 * D);       // variance, px^2: across x's lines is the y extent D
+      peters_y += 1 / (22 * D * sx);  // across y's lines is the x extent sx D
+      for (int y = 0; y < W; ++y) {
+        for (int x = 0; x < W; ++x) {
+          const double X = (x + 0.5 - cx) / rx, Y = (y + 0.5 - cy) / ry;
+          px[y * W + x] = X * X + Y * Y <= 1 ? 255 : 0;
+        }
+      }
+      cam::WindowCentre c;
+      ASSERT_TRUE(cam::window_centre(px.data(), W, 0, 0, W, W, 127, c));  // 5.35
+      ex += c.x_px - cx;
+      ex2 += (c.x_px - cx) * (c.x_px - cx);
+      ey += c.y_px - cy;
+      ey2 += (c.y_px - cy) * (c.y_px - cy);
+    }
+    const double sxm = std::sqrt(ex2 / n - ex * ex / n / n),
+                 sym = std::sqrt(ey2 / n - ey * ey / n / n);
+    const double psx = std::sqrt(peters_x / n), psy = std::sqrt(peters_y / n);
+    std::cout << "ellipse x/y " << sx << ": sigma_x " << sxm << " px (Peters " << psx
+              << "), sigma_y " << sym << " px (Peters " << psy << ")\n";
+    EXPECT_NEAR(sxm, psx, 0.10 * psx) << "x extent " << sx;
+    EXPECT_NEAR(sym, psy, 0.10 * psy) << "x extent " << sx;
+  }
 }
 
 // The thesis's other figure: a motionless marker scanned 50 times, sigma 14.5 um: the effect of
