@@ -32,7 +32,8 @@ namespace tr = smactl::trajectories;
 namespace cam = smactl::runtime::camera;
 
 struct RunOptions {
-  std::string rig, schedule, output, daq = "sim", pace = "simulated", controller = "ol+pi";
+  std::string rig, schedule, output, daq = "sim", pace = "simulated", controller = "ol+pi",
+              pi_reference = "auto";
   std::string schedule_current, camera;
   std::vector<std::string> faults;
   double timeout_s = 0.2;
@@ -127,6 +128,7 @@ void run_run(const RunOptions& o) {
     throw UserError(e.what());
   }
   cfg.mode = rt::parse_controller_mode(o.controller);
+  cfg.pi_reference = rt::parse_pi_reference(o.pi_reference);
   if (!o.schedule_current.empty()) {
     cfg.safety.schedule_current = o.schedule_current == "clamp" ? rt::SchedulePolicy::clamp : rt::SchedulePolicy::refuse;
   }
@@ -253,6 +255,11 @@ void add_run_commands(CLI::App& app) {
       ->capture_default_str();
   r->add_option("--controller", o->controller, "ol (open loop alone), pi (PI alone), ol+pi")
       ->check(CLI::IsMember({"ol", "pi", "ol+pi"}))
+      ->capture_default_str();
+  r->add_option("--pi-reference", o->pi_reference,
+                "With ol+pi: what the PI follows: desired (ref_*), planned (the schedule's pred_*), "
+                "auto (planned for Ipopt schedules)")
+      ->check(CLI::IsMember({"auto", "desired", "planned"}))
       ->capture_default_str();
   r->add_option("--schedule-current", o->schedule_current,
                 "A schedule above the current limits: refuse or clamp (default: the rig's safety.schedule_current)")

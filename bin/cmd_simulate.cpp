@@ -25,6 +25,7 @@ struct SimulateOptions {
   std::string rig = "mass";
   std::string input, schedule, output;
   std::string controller = "ol+pi";
+  std::string pi_reference = "auto";
   bool json = false;
 };
 
@@ -125,6 +126,7 @@ void run_simulate(const SimulateOptions& o) {
     // `smactl run --daq sim` executes, so the two logs are identical (tests/test_cli_run.cpp)
     runtime::RuntimeConfig cfg = runtime::runtime_config(vr);
     cfg.mode = mode;
+    cfg.pi_reference = runtime::parse_pi_reference(o.pi_reference);
     runtime::RunSummary summary;
     runtime::MemoryLogSink mem;
     try {
@@ -258,6 +260,11 @@ void add_simulate_commands(CLI::App& app) {
   in->excludes(sc);
   sim->add_option("--controller", opts->controller, "With --schedule: ol (open loop alone), pi (PI alone), ol+pi")
       ->check(CLI::IsMember({"ol", "pi", "ol+pi"}))
+      ->capture_default_str();
+  sim->add_option("--pi-reference", opts->pi_reference,
+                  "With ol+pi: what the PI follows: desired (ref_*), planned (the schedule's pred_*), "
+                  "auto (planned for Ipopt schedules)")
+      ->check(CLI::IsMember({"auto", "desired", "planned"}))
       ->capture_default_str();
   sim->add_option("-o,--output", opts->output, "Run log CSV")->required();
   sim->add_flag("--json", opts->json, "Print a one-object JSON summary");

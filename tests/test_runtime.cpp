@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace {
 
@@ -330,6 +331,107 @@ TEST(RuntimeLoop, TemperatureHoldKeepsTheEstimateAtTheLimit) {
   // held at the limit: I^2 = (100 - 22) / 250 at steady state -> 0.5586 A
   EXPECT_NEAR(log.rows.back()[col(log, "current_wire_A")], std::sqrt(78.0 / 250.0), 1e-6);
   EXPECT_EQ(log.events.size(), 1u);  // one event when the condition starts, not one per tick
+}
+
+TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
+  // 1 A from rest would heat this wire at 250 (1 - a) / dt = 62.4 K/s; with a 20 K/s limit the
+  // command is the largest current whose estimate rises 20 K/s * 0.01 s = 0.2 K per tick (2.39
+  // under ZOH), so theta_k = 22 + 0.2 (k + 1) until 1 A itself is slower (theta > 192 C)
+  rt::RuntimeConfig c = config();
+  c.mode = rt::ControllerMode::open_loop;
+  c.safety.max_temperature_C = 300;
+  c.safety.max_heating_rate_K_per_s = 20;
+  FakeDaq d;
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  const rt::RunSummary sum = rt::run(c, schedule(300, 1.0, 0), d, clock, log);
+  EXPECT_TRUE(sum.completed);
+  const std::size_t ce = col(log, "est_temperature_wire_C"), ci = col(log, "current_wire_A");
+  ASSERT_EQ(log.rows.size(), 300u);
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    EXPECT_NEAR(log.rows[k][ce], 22 + 0.2 * static_cast<double>(k + 1), 1e-9) << "tick " << k;
+  }
+  EXPECT_LT(log.rows.front()[ci], 0.6);  // sqrt(0.2 / (250 (1 - a))) = 0.566 A
+  EXPECT_NEAR(log.rows.front()[ci], std::sqrt(0.2 / (250 * (1 - std::exp(-0.01 / 4.0)))), 1e-12);
+  // one limited stretch: one event, with the rate the schedule asked for
+  ASSERT_EQ(log.events.size(), 1u);
+  EXPECT_NE(log.events[0].find("kind=heating_rate wire=wire value_K_per_s=62.4"), std::string::npos) << log.events[0];
+  // without the limit the same schedule heats at the full rate
+  c.safety.max_heating_rate_K_per_s = std::numeric_limits<double>::infinity();
+  FakeDaq d2;
+  ASSERT_EQ(d2.open(), rt::DaqStatus::ok);
+  rt::MemoryLogSink log2;
+  rt::run(c, schedule(10, 1.0, 0), d2, clock, log2);
+  EXPECT_NEAR(log2.rows.front()[ce] - 22, 250 * (1 - std::exp(-0.01 / 4.0)), 1e-9);
+  EXPECT_TRUE(log2.events.empty());
+}
+
+TEST(RuntimeLoop, HeatingRateLimitStopsThePiIntegralFromWindingUp) {
+  // the PI asks for far more than the rate allows: the integral must hold while the command is
+  // at the rate limit (anti-windup, §3.2.1), so it stays at zero while the error is positive
+  rt::RuntimeConfig c = config();
+  c.safety.max_temperature_C = 300;
+  c.safety.max_heating_rate_K_per_s = 1;  // 0.01 K per tick: always limiting here
+  FakeDaq d;
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  rt::run(c, schedule(50, 0.0, 5e-3), d, clock, log);
+  const std::size_t ce = col(log, "est_temperature_wire_C"), cf = col(log, "u_fb_wire_A2"),
+                    cm = col(log, "meas_q_mm");
+  ASSERT_EQ(log.rows.size(), 50u);
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    const double before = k ? log.rows[k - 1][ce] : 22.0;
+    EXPECT_NEAR(log.rows[k][ce] - before, 0.01, 1e-9) << "tick " << k;  // at the limit every tick
+    // no integral: u_fb = kp e exactly, e = 5e-3 m - measured
+    EXPECT_NEAR(log.rows[k][cf], 50 * (5e-3 - log.rows[k][cm] * 1e-3), 1e-12) << "tick " << k;
+  }
+}
+
+TEST(RuntimeSchedule, PiFollowsThePlanOfIpoptSchedulesOrWhenAsked) {
+  const auto decide = [](rt::PiReference ref, const std::string& method, bool plan) {
+    rt::RuntimeConfig c = config();
+    c.pi_reference = ref;
+    rt::ScheduleData s = schedule(20, 0.1, 2e-3);
+    s.method = method;
+    if (plan) s.plan_si.assign(1, std::vector<double>(20, 1e-3));
+    rt::validate_schedule(c, s);
+    return s.pi_follows_plan;
+  };
+  EXPECT_TRUE(decide(rt::PiReference::automatic, "ipopt", true));
+  EXPECT_FALSE(decide(rt::PiReference::automatic, "inverse", true));
+  EXPECT_FALSE(decide(rt::PiReference::automatic, "ipopt", false));
+  EXPECT_FALSE(decide(rt::PiReference::desired, "ipopt", true));
+  EXPECT_TRUE(decide(rt::PiReference::planned, "inverse", true));
+  try {
+    decide(rt::PiReference::planned, "inverse", false);
+    ADD_FAILURE() << "a planned PI reference without a plan must be refused";
+  } catch (const rt::ScheduleError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.csv:4: --pi-reference planned needs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pred_q_mm"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RuntimeLoop, PiFollowingThePlanSettlesOnThePlan) {
+  // reference 2 mm, plan 1 mm: with the plan as the PI's reference the steady state is the plan,
+  // while the logged ref_ column stays the desired output
+  rt::RuntimeConfig c = config();
+  c.pi_reference = rt::PiReference::planned;
+  rt::ScheduleData s = schedule(400, 0.0, 2e-3);
+  s.plan_si.assign(1, std::vector<double>(400, 1e-3));
+  FakeDaq d;
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  rt::run(c, s, d, clock, log);
+  const std::size_t cm = col(log, "meas_q_mm"), cr = col(log, "ref_q_mm");
+  EXPECT_NEAR(log.rows.back()[cm], 1.0, 0.005);
+  EXPECT_EQ(log.rows.back()[cr], 2.0);
+  const auto it = std::find_if(log.metadata.begin(), log.metadata.end(),
+                               [](const auto& m) { return m.first == "pi_reference"; });
+  ASSERT_NE(it, log.metadata.end());
+  EXPECT_EQ(it->second.rfind("planned", 0), 0u) << it->second;
 }
 
 TEST(RuntimeLoop, StopFlagEndsTheRunLikeASignal) {

@@ -37,6 +37,22 @@ ControllerMode parse_controller_mode(const std::string& t) {
   throw std::invalid_argument("--controller: '" + t + "' is not one of ol, pi, ol+pi");
 }
 
+const char* to_string(PiReference r) {
+  switch (r) {
+    case PiReference::automatic: return "auto";
+    case PiReference::desired: return "desired";
+    case PiReference::planned: return "planned";
+  }
+  return "?";
+}
+
+PiReference parse_pi_reference(const std::string& t) {
+  if (t == "auto") return PiReference::automatic;
+  if (t == "desired") return PiReference::desired;
+  if (t == "planned") return PiReference::planned;
+  throw std::invalid_argument("--pi-reference: '" + t + "' is not one of auto, desired, planned");
+}
+
 void RuntimeConfig::check() const {
   const std::string who = "runtime configuration of rig '" + rig_name + "'";
   if (!(sample_rate_Hz > 0) || !std::isfinite(sample_rate_Hz)) {

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -33,13 +34,14 @@ const char* to_string(EventKind k) {
     case EventKind::signal: return "signal";
     case EventKind::log_overflow: return "log_overflow";
     case EventKind::schedule_clamped: return "schedule_clamped";
+    case EventKind::heating_rate: return "heating_rate";
   }
   return "?";
 }
 
 namespace {
 
-constexpr int kEventKinds = 12;
+constexpr int kEventKinds = 13;
 
 std::string wire_name(const RuntimeConfig& cfg, int wire) {
   const ChannelConfig& ch = cfg.channels[static_cast<std::size_t>(wire / 2)];
@@ -90,6 +92,9 @@ std::string describe(const Event& e, const RuntimeConfig& cfg) {
       break;
     case EventKind::temperature:
       s += " wire=" + wire_name(cfg, e.index) + " value_C=" + num(e.value) + " limit_C=" + num(e.limit);
+      break;
+    case EventKind::heating_rate:
+      s += " wire=" + wire_name(cfg, e.index) + " value_K_per_s=" + num(e.value) + " limit_K_per_s=" + num(e.limit);
       break;
     case EventKind::sensor_range:
     case EventKind::sensor_jump:
@@ -192,6 +197,25 @@ class Runner {
   const std::vector<std::string>& columns() const { return columns_; }
   SpscRing<double>& ring() { return ring_; }
   std::size_t width() const { return width_; }
+
+  /// The largest u = I^2 on wire w whose estimated temperature rises by at most
+  /// max_heating_rate * dt this period (2.39 under ZOH); infinite without an estimate or limit.
+  double rate_room_A2(std::size_t w) const {
+    const double r = cfg_.safety.max_heating_rate_K_per_s;
+    if (!est_[w] || !std::isfinite(r)) return std::numeric_limits<double>::infinity();
+    const ChannelConfig& ch = cfg_.channels[w / 2];
+    const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
+    const double a = decay_[w], amb = cfg_.ambient_C, dt = cfg_.sample_period_s();
+    return std::max(0.0, (theta_[w] + r * dt - amb - (theta_[w] - amb) * a) / (th.c_K_per_A2 * (1 - a)));
+  }
+  /// The estimated heating rate (K/s) of wire w this period with u = I^2.
+  double heating_rate_K_per_s(std::size_t w, double u_A2) const {
+    const ChannelConfig& ch = cfg_.channels[w / 2];
+    const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
+    const double a = decay_[w], amb = cfg_.ambient_C;
+    const double next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * u_A2 * (1 - a);
+    return (next - theta_[w]) / cfg_.sample_period_s();
+  }
 
   /// Pushes an event record (loop thread).
   void emit(EventKind kind, int index, double value, double limit, Policy action) {
@@ -330,17 +354,30 @@ class Runner {
         cmd_[c] = cmd_prev_[c];
         continue;
       }
-      double u = 0;
+      // this sample's limits: I_max, and the heating rate through the estimate (2.39 under ZOH)
+      const double u_abs = ch.max_current_A * ch.max_current_A;
+      double hi = std::min(u_abs, rate_room_A2(2 * c)), lo = ch.is_signed ? -std::min(u_abs, rate_room_A2(2 * c + 1)) : 0.0;
+      double u = 0, wanted = 0;
       if (cfg_.mode == ControllerMode::open_loop) {
-        const double hi = ch.max_current_A * ch.max_current_A, lo = ch.is_signed ? -hi : 0.0;
+        wanted = u_ol_[c];
         u = std::clamp(u_ol_[c], lo, hi);
         saturated |= u != u_ol_[c];
         u_fb_[c] = 0;
       } else {
-        u = pi_[c].update(ref_[static_cast<std::size_t>(ch.output)], y_good_[static_cast<std::size_t>(ch.output)],
-                          u_ol_[c]);
+        const std::size_t out = static_cast<std::size_t>(ch.output);
+        const double pi_ref = s_.pi_follows_plan ? s_.plan_si[out][k] : ref_[out];
+        u = pi_[c].update(pi_ref, y_good_[out], u_ol_[c], lo, hi);
         u_fb_[c] = pi_[c].feedback_A2();
+        wanted = u_ol_[c] + u_fb_[c];
         saturated |= pi_[c].saturated();
+      }
+      for (int side = 0; side < (ch.is_signed ? 2 : 1); ++side) {
+        const std::size_t w = 2 * c + static_cast<std::size_t>(side);
+        const double bound = side == 0 ? hi : -lo, want = side == 0 ? wanted : -wanted;
+        const bool limited = est_[w] && bound < u_abs && want > bound * (1 + 1e-9);
+        const double rate = limited ? heating_rate_K_per_s(w, want) : 0.0;
+        condition(EventKind::heating_rate, static_cast<int>(w), limited, rate, sf.max_heating_rate_K_per_s,
+                  Policy::warn);
       }
       cmd_[c] = current_from_input(u);
     }
@@ -539,6 +576,10 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
       {"daq", daq.name()},
       {"clock", clock.simulated() ? "simulated" : "monotonic"},
       {"controller", to_string(cfg.mode)}};
+  if (cfg.mode == ControllerMode::open_loop_pi) {
+    meta.emplace_back("pi_reference", schedule.pi_follows_plan ? "planned (the schedule's pred_* columns)"
+                                                               : "desired (the schedule's ref_* columns)");
+  }
 
   // real-time setup: the log thread is started first so that it keeps normal priority
   LogThread logger(runner.ring(), sink, cfg, runner.columns().size());

@@ -74,6 +74,23 @@ std::vector<ClampedRange> validate_schedule(const RuntimeConfig& cfg, ScheduleDa
       }
     }
   }
+  // what the PI follows: the plan (pred_* columns) or the reference (config.hpp, PiReference)
+  bool have_plan = s.plan_si.size() == cfg.outputs.size();
+  for (std::size_t o = 0; have_plan && o < s.plan_si.size(); ++o) {
+    have_plan = s.plan_si[o].size() == s.rows();
+    for (std::size_t r = 0; have_plan && r < s.rows(); ++r) have_plan = std::isfinite(s.plan_si[o][r]);
+  }
+  s.pi_follows_plan = false;
+  if (cfg.mode == ControllerMode::open_loop_pi) {
+    if (cfg.pi_reference == PiReference::planned && !have_plan) {
+      std::string cols;
+      for (const OutputConfig& o : cfg.outputs) cols += (cols.empty() ? "" : ", ") + ("pred_" + o.name + "_" + o.file_unit);
+      throw ScheduleError(head + ": --pi-reference planned needs the schedule's predicted output (" + cols +
+                          ", finite in every row); the schedule has none");
+    }
+    s.pi_follows_plan = have_plan && (cfg.pi_reference == PiReference::planned ||
+                                      (cfg.pi_reference == PiReference::automatic && s.method == "ipopt"));
+  }
   std::vector<ClampedRange> clamped;
   for (std::size_t c = 0; c < cfg.channels.size(); ++c) {
     const ChannelConfig& ch = cfg.channels[c];

@@ -38,6 +38,7 @@ RuntimeConfig runtime_config(const models::Rig& rig, const models::Plant& plant)
   s.schedule_current = sp.schedule_current == "clamp" ? SchedulePolicy::clamp : SchedulePolicy::refuse;
   s.temperature = parse_policy(sp.temperature, where + ".temperature");
   s.max_temperature_C = rig.limits.max_temperature_C;
+  s.max_heating_rate_K_per_s = rig.limits.max_heating_rate_K_per_s;
   s.sensor_range = parse_policy(sp.sensor_range, where + ".sensor_range");
   s.sensor_jump = parse_policy(sp.sensor_jump, where + ".sensor_jump");
   s.sensor_stuck = parse_policy(sp.sensor_stuck, where + ".sensor_stuck");
@@ -149,7 +150,15 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
       for (double& v : ref) v /= o.file_per_si;
     }
     d.ref_si.push_back(std::move(ref));
+    std::vector<double> plan;
+    for (std::size_t i = 0; i < s.pred_columns.size() && i < s.pred.size(); ++i) {
+      if (s.pred_columns[i] != want) continue;
+      plan = s.pred[i];
+      for (double& v : plan) v /= o.file_per_si;
+    }
+    d.plan_si.push_back(std::move(plan));
   }
+  if (auto it = s.metadata.find("method"); it != s.metadata.end()) d.method = it->second;
   return d;
 }
 

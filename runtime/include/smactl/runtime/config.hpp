@@ -27,6 +27,16 @@ enum class ControllerMode : std::uint8_t { open_loop, pi, open_loop_pi };
 const char* to_string(ControllerMode m);
 ControllerMode parse_controller_mode(const std::string& text);  ///< "ol", "pi", "ol+pi"
 
+/// What the PI of ol+pi drives the output toward. desired: the schedule's reference (thesis
+/// §3.2.1). planned: the schedule's own prediction of the output (its pred_* columns), so that
+/// the feedback corrects only the rig's deviation from the plan and does not fight the error the
+/// plan accepts on purpose (two-degree-of-freedom control). automatic: planned for schedules made
+/// by Ipopt (`# method: ipopt`, whose plan leaves the reference where the rig cannot follow it),
+/// desired for every other schedule.
+enum class PiReference : std::uint8_t { automatic, desired, planned };
+const char* to_string(PiReference r);
+PiReference parse_pi_reference(const std::string& text);  ///< "auto", "desired", "planned"
+
 /// Lumped thermal model of one wire (thesis 2.39): tau dtheta/dt + theta - theta_inf = c I^2.
 /// tau_s <= 0 disables the temperature estimate for the wire (e.g. wires in a beam, 5.17-5.28).
 struct WireThermal {
@@ -74,6 +84,9 @@ struct SafetyConfig {
   SchedulePolicy schedule_current = SchedulePolicy::refuse;
   Policy temperature = Policy::stop;     ///< estimated wire temperature above max_temperature_C
   double max_temperature_C = 100;
+  /// Estimated heating rate limit (limits.max_heating_rate_K_per_s), K/s: like I_max a limit on
+  /// every command, never a policy; each limited stretch is a heating_rate event.
+  double max_heating_rate_K_per_s = std::numeric_limits<double>::infinity();
   Policy sensor_range = Policy::stop;    ///< a reading outside [min_si, max_si]
   Policy sensor_stuck = Policy::stop;
   int stuck_ticks = 40;                  ///< identical readings for this many ticks ...
@@ -93,6 +106,7 @@ struct RuntimeConfig {
   std::vector<ChannelConfig> channels;
   SafetyConfig safety;
   ControllerMode mode = ControllerMode::open_loop_pi;
+  PiReference pi_reference = PiReference::automatic;
   std::string daq_device;        ///< comedi device from the rig file (may be overridden)
   std::string calibration_file;  ///< comedi soft-calibration file, empty: the device's default
 

@@ -31,18 +31,23 @@ class PiController {
 
   /// Total input for this sample: u_ol + u_fb, clamped to [u_min, u_max]. Updates the integral.
   double update(double reference, double measured, double u_ol_A2) {
+    return update(reference, measured, u_ol_A2, c_.u_min_A2, c_.u_max_A2);
+  }
+  /// The same with this sample's own limits inside [u_min, u_max] (e.g. the heating-rate limit),
+  /// so that the anti-windup knows every limit the command meets.
+  double update(double reference, double measured, double u_ol_A2, double u_min_A2, double u_max_A2) {
     const double e = reference - measured;
     const double s = c_.output_sign;
     const double ki = c_.ti_s > 0 ? c_.kp / c_.ti_s : 0.0;
     const double candidate = integral_ + e * c_.dt_s;
     const double u_try = u_ol_A2 + s * (c_.kp * e + ki * candidate);
-    const bool high = u_try > c_.u_max_A2, low = u_try < c_.u_min_A2;
+    const bool high = u_try > u_max_A2, low = u_try < u_min_A2;
     const bool winding = (high && s * e > 0) || (low && s * e < 0);
     if (!winding) integral_ = candidate;
     u_fb_ = s * (c_.kp * e + ki * integral_);
     const double u = u_ol_A2 + u_fb_;
-    saturated_ = u > c_.u_max_A2 || u < c_.u_min_A2;
-    return u > c_.u_max_A2 ? c_.u_max_A2 : (u < c_.u_min_A2 ? c_.u_min_A2 : u);
+    saturated_ = u > u_max_A2 || u < u_min_A2;
+    return u > u_max_A2 ? u_max_A2 : (u < u_min_A2 ? u_min_A2 : u);
   }
 
   double feedback_A2() const { return u_fb_; }

@@ -27,6 +27,9 @@ struct ScheduleData {
   std::vector<double> time_s;
   std::vector<std::vector<double>> ref_si;     ///< [output][row], config output order; NaN: none
   std::vector<std::vector<double>> current_A;  ///< [channel][row], config channel order
+  std::string method;                          ///< '# method:' (inverse, ipopt, ...; empty: not stated)
+  std::vector<std::vector<double>> plan_si;    ///< [output][row]: the schedule's predicted output; empty: none
+  bool pi_follows_plan = false;                ///< set by validate_schedule from cfg.pi_reference
 
   std::size_t rows() const { return time_s.size(); }
 };
@@ -39,7 +42,8 @@ struct ClampedRange {
 };
 
 /// Checks format version, rig match, sample rate, monotonic time at the sample period, finite
-/// values, shapes, signs and currents within the channel limits. With SchedulePolicy::clamp
+/// values, shapes, signs and currents within the channel limits, and decides what the PI follows
+/// (pi_follows_plan; cfg.pi_reference planned needs the plan's columns). With SchedulePolicy::clamp
 /// over-limit currents are clamped in place and reported; otherwise refused. Throws
 /// ScheduleError "FILE:LINE: reason, expected ...".
 std::vector<ClampedRange> validate_schedule(const RuntimeConfig& cfg, ScheduleData& s);
