@@ -802,7 +802,41 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   std::vector<std::vector<double>> current = sched.current_A;
   ModelRun run = run_model(rig, current);
   score(sched, run, res.preparation_s, res.inverse_rms, res.predicted_max_abs);
+  // The thesis open loop knows I_max and theta_max but not the heating rate; a warm start that
+  // breaks a limit makes the first solve's only aim feasibility, whatever it costs in tracking.
+  // Free wires: clip each sample's current to the rate and temperature limits through the exact
+  // ZOH recursion 2.39 (the wire temperatures do not depend on the mechanics), then start there.
+  if (!beam && violation(run, current, dt, lim) > 0) {
+    const std::vector<md::ChannelInfo>& chs = plant->channels();
+    std::vector<double> theta(n_wires);
+    for (std::size_t w = 0; w < n_wires; ++w) theta[w] = run.temperature[w][0];
+    for (int k = 0; k < N; ++k) {
+      for (std::size_t c = 0; c < chs.size(); ++c) {
+        double& I = current[c][k];
+        const std::vector<int>& heated = I >= 0 ? chs[c].positive_wires : chs[c].negative_wires;
+        for (int w : heated) {
+          const md::LumpedThermal& th = info[w].thermal;
+          const double target = std::min(lim.theta_max - 1e-6, theta[w] + lim.rate_max * (1 - 1e-7) * dt);
+          const double u_room = std::max(0.0, th.squared_current_for_step(theta[w], target, dt));
+          if (I * I > u_room) I = std::copysign(std::sqrt(u_room), I);
+        }
+      }
+      for (std::size_t w = 0; w < n_wires; ++w) {  // the next temperature with the clipped currents
+        double u = 0;
+        for (std::size_t c = 0; c < chs.size(); ++c) {
+          const double I = current[c][k];
+          const std::vector<int>& heated = I >= 0 ? chs[c].positive_wires : chs[c].negative_wires;
+          if (std::find(heated.begin(), heated.end(), static_cast<int>(w)) != heated.end()) u += I * I;
+        }
+        const md::LumpedThermal& th = info[w].thermal;
+        const double a = std::exp(-dt / th.tau_s);
+        theta[w] = th.ambient_C + (theta[w] - th.ambient_C) * a + th.c_K_per_A2 * u * (1 - a);
+      }
+    }
+    run = run_model(rig, current);
+  }
   double best_rms = res.inverse_rms, best_max = res.predicted_max_abs;
+  score(sched, run, res.preparation_s, best_rms, best_max);
   double best_violation = violation(run, current, dt, lim);
   std::vector<std::vector<double>> best_current = current;
   ModelRun best_run = run;
@@ -839,7 +873,12 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // Outer loop: linearise the hysteresis at the accepted schedule (its branch sequence), solve
   // with a proximal term rho |u - u_accepted|^2 as a trust region, judge the result by the exact
   // simulation, accept it if it is better (and widen the region) or reject it (and narrow it).
-  double rho = 0.1;
+  // A trust region: x0.5 on acceptance, x3 on rejection, five rejections in a row end it. (The
+  // frozen-branch model is good only near the accepted schedule: x0.1 / x10 steps overshot it
+  // and the loop stopped early, e.g. the mass sawtooth at 10 s stopped at 0.261 mm, now 0.137.)
+  constexpr double kRho0 = 0.1, kShrink = 0.5, kGrow = 3;
+  constexpr int kMaxRejections = 5;
+  double rho = kRho0;
   int rejected_in_a_row = 0;
   // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
   double resolution_file = 0;
@@ -1021,7 +1060,10 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
                         (viol <= best_violation + 1e-9 && rms < best_rms * (1 - 1e-4));
     // an accepted schedule that improves the RMS by less than a sixth of the sensor resolution
     // ends the loop: further outer iterations cannot be told apart on the rig
-    const bool negligible = best_rms - rms < resolution_file / 6.0;
+    // (only between feasible schedules, a first feasible one may well track worse; and only from
+    // a wide region, where a small gain is the optimum's and not the region's)
+    const bool negligible = best_violation == 0 && viol == 0 && best_rms - rms < resolution_file / 6.0 &&
+                            rho <= kRho0 * (1 + 1e-9);
     if (better) {
       const bool branches_agree = [&] {
         for (std::size_t w = 0; w < n_wires; ++w) {
@@ -1034,15 +1076,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       best_violation = viol;
       best_current = current;
       best_run = run;
-      rho *= 0.1;
+      rho *= kShrink;
       rejected_in_a_row = 0;
       if (branches_agree || negligible) {
         res.converged = true;  // the solve's branch sequence is the exact simulation's
         break;
       }
     } else {
-      rho *= 10;
-      if (++rejected_in_a_row >= 3) {
+      rho *= kGrow;
+      if (++rejected_in_a_row >= kMaxRejections) {
         res.converged = true;  // no better schedule near the accepted one
         break;
       }
