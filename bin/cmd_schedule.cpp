@@ -109,7 +109,10 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                   {"max_temperature_C", ip.max_temperature_C},
                   {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
                   {"max_sustained_current_A", ip.max_sustained_current_A},
-                  {"sustained_samples", ip.active_sustained}};
+                  {"sustained_samples", ip.active_sustained},
+                  {"pi_reference", {{"advised", ip.pi_reference},
+                                    {"model_ol_pi_rms_planned", ip.closed_loop_rms_planned},
+                                    {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}}};
   }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
     double sq = 0, mx = 0;
@@ -145,6 +148,9 @@ void run_schedule_cmd(const ScheduleOptions& o) {
               << ", " << ip.outer_iterations << " outer / " << ip.ipopt_iterations << " Ipopt iterations, "
               << ip.wall_s << " s; predicted RMS " << ip.predicted_rms << " (thesis open loop " << ip.inverse_rms
               << "), max " << ip.predicted_max_abs << "\n";
+    std::cout << "  PI reference advised: " << ip.pi_reference << " (ol+pi on the model rig: RMS "
+              << ip.closed_loop_rms_planned << " following the plan, " << ip.closed_loop_rms_desired
+              << " following the reference)\n";
     std::cout << "  active: I_max " << ip.active_current_max << ", zero current " << ip.active_current_zero
               << ", theta_max " << ip.active_temperature << ", heating rate " << ip.active_rate
               << " samples; max wire temperature " << ip.max_temperature_C << " C, max heating rate "

@@ -65,6 +65,26 @@ TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
 }
 
+TEST(IpoptSchedule, AdvisesThePiReferenceThatTracksBetterOnTheModelRig) {
+  // both ol+pi runs on the model rig (no mismatch) are made, the better one is the advice, and
+  // it goes into the schedule's metadata for the runtime (runtime::PiReference::automatic)
+  const md::Rig r = model("mass");
+  IpoptOptions o;
+  o.max_outer_iterations = 4;
+  const IpoptResult res = ipopt_schedule(r, sine(r, 6e-3, 1.5e-3, 5, 20), o);
+  std::printf("[ ipopt ] mass, sinusoid 5 s: predicted RMS %.4f mm; ol+pi on the model rig %.4f mm "
+              "(PI on the plan), %.4f mm (PI on the reference): %s\n",
+              res.predicted_rms, res.closed_loop_rms_planned, res.closed_loop_rms_desired,
+              res.pi_reference.c_str());
+  ASSERT_GT(res.closed_loop_rms_planned, 0.0);
+  ASSERT_GT(res.closed_loop_rms_desired, 0.0);
+  EXPECT_EQ(res.pi_reference, res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired");
+  EXPECT_EQ(res.schedule.metadata.at("pi_reference"), res.pi_reference);
+  // with the PI on the plan the model rig realises the plan: its error is the plan's own, up to
+  // the sensor (6 um LVDT), the DA's 0.5 mA and the dynamics the quasi-static plan leaves out
+  EXPECT_NEAR(res.closed_loop_rms_planned, res.predicted_rms, 0.1 * res.predicted_rms);
+}
+
 TEST(IpoptSchedule, TighterLimitsAreRespected) {
   const md::Rig r = model("mass");
   IpoptOptions o;

@@ -389,12 +389,13 @@ TEST(RuntimeLoop, HeatingRateLimitStopsThePiIntegralFromWindingUp) {
   }
 }
 
-TEST(RuntimeSchedule, PiFollowsThePlanOfIpoptSchedulesOrWhenAsked) {
-  const auto decide = [](rt::PiReference ref, const std::string& method, bool plan) {
+TEST(RuntimeSchedule, PiFollowsThePlanWhenTheScheduleAdvisesItOrWhenAsked) {
+  const auto decide = [](rt::PiReference ref, const std::string& method, bool plan, const std::string& advice = "") {
     rt::RuntimeConfig c = config();
     c.pi_reference = ref;
     rt::ScheduleData s = schedule(20, 0.1, 2e-3);
     s.method = method;
+    s.pi_reference = advice;
     if (plan) s.plan_si.assign(1, std::vector<double>(20, 1e-3));
     rt::validate_schedule(c, s);
     return s.pi_follows_plan;
@@ -404,6 +405,11 @@ TEST(RuntimeSchedule, PiFollowsThePlanOfIpoptSchedulesOrWhenAsked) {
   EXPECT_FALSE(decide(rt::PiReference::automatic, "ipopt", false));
   EXPECT_FALSE(decide(rt::PiReference::desired, "ipopt", true));
   EXPECT_TRUE(decide(rt::PiReference::planned, "inverse", true));
+  // the schedule's own advice ('# pi_reference:') decides under automatic, not under a choice
+  EXPECT_FALSE(decide(rt::PiReference::automatic, "ipopt", true, "desired"));
+  EXPECT_TRUE(decide(rt::PiReference::automatic, "inverse", true, "planned"));
+  EXPECT_TRUE(decide(rt::PiReference::planned, "ipopt", true, "desired"));
+  EXPECT_FALSE(decide(rt::PiReference::desired, "ipopt", true, "planned"));
   try {
     decide(rt::PiReference::planned, "inverse", false);
     ADD_FAILURE() << "a planned PI reference without a plan must be refused";

@@ -1,6 +1,8 @@
 #include <smactl/models/beam_thermal.hpp>
 #include <smactl/models/plant.hpp>
+#include <smactl/models/virtual_rig.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
+#include <smactl/runtime/closed_loop.hpp>
 #include <smactl/trajectories/csv.hpp>
 
 #include <Eigen/Dense>
@@ -21,6 +23,7 @@ namespace smactl::optimizer {
 
 namespace md = smactl::models;
 namespace tr = smactl::trajectories;
+namespace rt = smactl::runtime;
 using Ipopt::Index;
 using Ipopt::Number;
 
@@ -1136,6 +1139,40 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         if (rate >= lim.rate_max * (1 - 1e-3)) ++res.active_rate;
       }
     }
+  }
+  // What the runtime's PI should follow (runtime::PiReference): the plan, so that it corrects
+  // only the rig's departure from it, or the reference, where the plan is poor (the frozen
+  // branches can leave Ipopt near a bad warm start: block waves). Decided by running both
+  // closed loops on the model rig (no mismatch: the rig's own mismatch is unknown here).
+  {
+    md::Rig model_rig = rig;
+    model_rig.mismatch = md::Mismatch{};
+    md::VirtualRig vr(model_rig);
+    const auto closed_loop_rms = [&](rt::PiReference ref) {
+      vr.reset();
+      const rt::ClosedLoopResult r = rt::run_schedule(vr, sched, rt::ControllerMode::open_loop_pi, {}, ref);
+      const md::RunLog& log = r.log;
+      double total = 0;
+      for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
+        const md::OutputInfo& oi = plant->outputs()[o2];
+        const std::string name = oi.name + "_" + oi.file_unit;
+        const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
+        double sq = 0;
+        int n = 0;
+        for (const auto& row : log.rows) {
+          if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
+          sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
+          ++n;
+        }
+        total += n ? std::sqrt(sq / n) : 0.0;  // summed over outputs like score()
+      }
+      return total;
+    };
+    sched.metadata["method"] = "ipopt";
+    res.closed_loop_rms_planned = closed_loop_rms(rt::PiReference::planned);
+    res.closed_loop_rms_desired = closed_loop_rms(rt::PiReference::desired);
+    res.pi_reference = res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired";
+    sched.metadata["pi_reference"] = res.pi_reference;
   }
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.schedule = sched;

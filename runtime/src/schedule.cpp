@@ -88,8 +88,10 @@ std::vector<ClampedRange> validate_schedule(const RuntimeConfig& cfg, ScheduleDa
       throw ScheduleError(head + ": --pi-reference planned needs the schedule's predicted output (" + cols +
                           ", finite in every row); the schedule has none");
     }
+    // automatic: the schedule's own advice (Ipopt writes one), else planned for Ipopt schedules
+    const bool advised = s.pi_reference.empty() ? s.method == "ipopt" : s.pi_reference == "planned";
     s.pi_follows_plan = have_plan && (cfg.pi_reference == PiReference::planned ||
-                                      (cfg.pi_reference == PiReference::automatic && s.method == "ipopt"));
+                                      (cfg.pi_reference == PiReference::automatic && advised));
   }
   std::vector<ClampedRange> clamped;
   for (std::size_t c = 0; c < cfg.channels.size(); ++c) {

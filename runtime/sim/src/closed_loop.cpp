@@ -27,9 +27,10 @@ std::vector<PiConfig> pi_configs(const models::VirtualRig& rig) {
 }
 
 ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Schedule& s, ControllerMode mode,
-                              const std::vector<PiConfig>& gains) {
+                              const std::vector<PiConfig>& gains, PiReference pi_reference) {
   RuntimeConfig cfg = runtime_config(rig);
   cfg.mode = mode;
+  cfg.pi_reference = pi_reference;
   SafetyConfig& sf = cfg.safety;
   sf.schedule_current = SchedulePolicy::clamp;
   sf.temperature = sf.sensor_range = sf.sensor_stuck = sf.sensor_jump = sf.tracking = sf.overrun = sf.daq_error =

@@ -159,6 +159,12 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
     d.plan_si.push_back(std::move(plan));
   }
   if (auto it = s.metadata.find("method"); it != s.metadata.end()) d.method = it->second;
+  if (auto it = s.metadata.find("pi_reference"); it != s.metadata.end()) {
+    if (it->second != "planned" && it->second != "desired") {
+      throw ScheduleError(head + ": '# pi_reference: " + it->second + "' is not one of planned, desired");
+    }
+    d.pi_reference = it->second;
+  }
   return d;
 }
 

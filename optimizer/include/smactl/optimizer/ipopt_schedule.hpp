@@ -60,6 +60,11 @@ struct IpoptResult {
   double max_temperature_C = 0;     ///< of the model wires over the schedule
   double max_heating_rate_K_per_s = 0;
   double max_sustained_current_A = 0;  ///< the largest sustained RMS (models::Limits) reached
+  /// What the runtime's PI should follow with this schedule (runtime::PiReference, "planned" or
+  /// "desired"; the schedule's '# pi_reference:'): the one whose ol+pi run on the model rig
+  /// (the rig file without mismatch) tracks better, RMS of both after the preparation segment.
+  std::string pi_reference;
+  double closed_loop_rms_planned = 0, closed_loop_rms_desired = 0;
 };
 
 /// Largest relative difference between the NLP's analytic objective gradient and central finite

@@ -30,9 +30,9 @@ ControllerMode parse_controller_mode(const std::string& text);  ///< "ol", "pi",
 /// What the PI of ol+pi drives the output toward. desired: the schedule's reference (thesis
 /// §3.2.1). planned: the schedule's own prediction of the output (its pred_* columns), so that
 /// the feedback corrects only the rig's deviation from the plan and does not fight the error the
-/// plan accepts on purpose (two-degree-of-freedom control). automatic: planned for schedules made
-/// by Ipopt (`# method: ipopt`, whose plan leaves the reference where the rig cannot follow it),
-/// desired for every other schedule.
+/// plan accepts on purpose (two-degree-of-freedom control). automatic: what the schedule advises
+/// (`# pi_reference:`, written by Ipopt after running both on the model rig); without advice
+/// planned for `# method: ipopt` schedules and desired for every other schedule.
 enum class PiReference : std::uint8_t { automatic, desired, planned };
 const char* to_string(PiReference r);
 PiReference parse_pi_reference(const std::string& text);  ///< "auto", "desired", "planned"

@@ -28,6 +28,7 @@ struct ScheduleData {
   std::vector<std::vector<double>> ref_si;     ///< [output][row], config output order; NaN: none
   std::vector<std::vector<double>> current_A;  ///< [channel][row], config channel order
   std::string method;                          ///< '# method:' (inverse, ipopt, ...; empty: not stated)
+  std::string pi_reference;                    ///< '# pi_reference:' the schedule's advice (planned, desired)
   std::vector<std::vector<double>> plan_si;    ///< [output][row]: the schedule's predicted output; empty: none
   bool pi_follows_plan = false;                ///< set by validate_schedule from cfg.pi_reference
 

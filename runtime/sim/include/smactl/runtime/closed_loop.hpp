@@ -32,6 +32,7 @@ struct ClosedLoopResult {
 /// currents are clamped. `gains` overrides the rig's PI gains when non-empty. Throws
 /// std::invalid_argument (ScheduleError) naming the schedule and what does not fit.
 ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Schedule& schedule,
-                              ControllerMode mode, const std::vector<PiConfig>& gains = {});
+                              ControllerMode mode, const std::vector<PiConfig>& gains = {},
+                              PiReference pi_reference = PiReference::automatic);
 
 }  // namespace smactl::runtime
