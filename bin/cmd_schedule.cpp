@@ -30,6 +30,7 @@ struct ScheduleOptions {
   double smoothness = -1;
   double max_sustained_current_A = std::nan(""), sustained_window_s = std::nan("");
   bool verbose = false;
+  bool fold_mismatch = false;
 };
 
 op::DesiredMotion desired_motion_for(const md::Rig& rig, const tr::Trajectory& t) {
@@ -45,7 +46,15 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     throw UserError("--method " + o.method + ": expected inverse (the thesis open loop) or ipopt");
   }
   if (o.preparation_s < 0) throw UserError("--preparation-s must be >= 0, got " + tr::format_number(o.preparation_s));
-  const md::Rig rig = md::resolve_rig(o.rig);
+  const md::Rig rig = [&] {
+    const md::Rig file_rig = md::resolve_rig(o.rig);
+    if (!o.fold_mismatch) return file_rig;
+    try {
+      return md::with_mismatch_folded_in(file_rig);
+    } catch (const md::RigError& e) {
+      throw UserError(std::string("--fold-mismatch: ") + e.what());
+    }
+  }();
   const tr::Trajectory traj = tr::read_trajectory_file(o.trajectory);
   const op::DesiredMotion motion = desired_motion_for(rig, traj);
   op::InverseOptions io;
@@ -74,6 +83,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   }
   tr::Schedule s = r.schedule;
   s.metadata["trajectory"] = o.trajectory;
+  if (o.fold_mismatch) s.metadata["model"] = "the rig's true plant: its mismatch folded in (--fold-mismatch, a study)";
   std::ofstream out(o.output);
   if (!out) throw UserError(o.output + ": cannot write schedule file");
   tr::write_schedule(out, s);
@@ -177,6 +187,9 @@ void add_schedule_commands(CLI::App& app) {
       ->capture_default_str();
   s->add_option("--smoothness", o->smoothness, "ipopt: weight of (u_k - u_{k-1})^2, output unit^2 per A^4 (default 1e-4)");
   s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
+  s->add_flag("--fold-mismatch", o->fold_mismatch,
+              "Study: make the schedule for the rig's true plant (its mismatch folded into the model), to "
+              "see how much of a run's error is model error; mismatches without random parts only");
   s->add_option("--max-sustained-current-A", o->max_sustained_current_A,
                 "ipopt: limit on the channel's sustained RMS current (default: the rig's "
                 "limits.max_sustained_current_A, none if absent)")

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Issue 5's table: on the simulated rigs with their default mismatch, RMS tracking error over the
-# last two periods for PI alone, the thesis open loop + PI, Ipopt + PI and Ipopt alone, and the
-# thesis open loop's and the Ipopt schedule's own predicted RMS on the model (what the optimiser
-# could reach without mismatch); last column the Ipopt wall time.
+# last two periods for PI alone, the thesis open loop + PI, Ipopt + PI (with the PI reference the
+# schedule advises, then on the plan and on the reference whatever it advises) and Ipopt alone;
+# the thesis open loop's and the Ipopt schedule's own predicted RMS on the model (what the
+# optimiser could reach without mismatch); Ipopt + PI with the schedule made for the rig's true
+# plant (--fold-mismatch, mass and bias spring: how much of the error is model error); last
+# column the Ipopt wall time.
 #  - mass, bias-spring, differential: sawtooth / sinusoid / block of 1.5 mm at periods 5, 10, 15 s,
 #    four periods; error in mm;
 #  - finger: sinusoids of 0.2 rad on joint 1 and on joint 2 (§4.7.1) and the tip circle 4.12, all
@@ -47,11 +50,24 @@ row() {
   for mode in ol ol+pi; do
     "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --controller "$mode" -o "$b-ipopt-$mode.csv" >/dev/null
   done
-  echo "| $rig | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $secs |"
+  # the PI on the reference and on the plan, whatever the schedule advises (--pi-reference auto)
+  "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --pi-reference desired -o "$b-ipopt-ol+pi-ref.csv" >/dev/null
+  "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --pi-reference planned -o "$b-ipopt-ol+pi-plan.csv" >/dev/null
+  # a study: Ipopt for the rig's true plant (mismatch folded in; only the deterministic ones)
+  local oracle="—"
+  case $rig in
+    mass | bias-spring)
+      "$smactl" schedule --rig "$rig" --method ipopt --fold-mismatch --trajectory "$b-traj.csv" -o "$b-oracle.csv" >/dev/null
+      "$smactl" simulate --rig "$rig" --schedule "$b-oracle.csv" -o "$b-oracle-ol+pi.csv" >/dev/null
+      oracle=$(rms "$b-oracle-ol+pi.csv" "$period" true "$scale" "$fmt") ;;
+  esac
+  local advice
+  advice=$(sed -n 's/^# pi_reference: //p' "$b-ipopt.csv")
+  echo "| $rig | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") ($advice) | $(rms "$b-ipopt-ol+pi-plan.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi-ref.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $oracle | $secs |"
 }
 
-echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt s |"
-echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
+echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for rig in "${rigs[@]}"; do
   case $rig in
     mass | bias-spring | differential)

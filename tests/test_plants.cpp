@@ -46,6 +46,44 @@ double current_for(const Rig& r, double theta_C) {
   return std::sqrt((theta_C - r.ambient_C) / r.wire.c_K_per_A2);
 }
 
+// ------------------------------------------------------------- the mismatch folded into a rig
+
+TEST(FoldedMismatch, TheFoldedModelIsTheVirtualPlant) {
+  // with_mismatch_folded_in: the model plant of the folded rig is the mismatched plant of the
+  // original, sample for sample (mass and bias spring: +1 K, tau x1.1, c x0.95, +5 MPa; the
+  // other rig files' mismatches have random parts)
+  for (const std::string name : {"mass", "bias-spring"}) {
+    const Rig r = resolve_rig(name);
+    const Rig folded = with_mismatch_folded_in(r);
+    EXPECT_FALSE(folded.mismatch.any()) << name;
+    const auto truth = make_plant(r, true), model = make_plant(folded, false), nominal = make_plant(r, false);
+    const std::size_t n_ch = truth->channels().size();
+    double worst = 0, range = 0;
+    for (int k = 0; k < 200; ++k) {
+      const double I = 0.6 * (0.5 + 0.5 * std::sin(2 * M_PI * k / 100.0));
+      const std::vector<double> c(n_ch, truth->channels()[0].is_signed ? (k < 100 ? I : -I) : I);
+      truth->advance(c, 0.05);
+      model->advance(c, 0.05);
+      nominal->advance(c, 0.05);
+      worst = std::max(worst, std::abs(output(*truth) - output(*model)));
+      range = std::max(range, std::abs(output(*truth) - output(*nominal)));
+    }
+    std::printf("[ fold ] %s: folded model vs virtual plant %.3g (SI) over 10 s\n", name.c_str(), worst);
+    EXPECT_LT(worst, 1e-12) << name;
+    std::printf("[ fold ] %s: the nominal model is up to %.3g mm off\n", name.c_str(), range * 1e3);
+    EXPECT_GT(range, 1e-4) << name;  // and the mismatch matters: > 0.1 mm
+  }
+}
+
+TEST(FoldedMismatch, RandomPartsAreRefused) {
+  try {
+    (void)with_mismatch_folded_in(resolve_rig("differential"));  // tau_rel_sigma, prestrain_sigma
+    ADD_FAILURE() << "the differential rig's random mismatch cannot be folded";
+  } catch (const RigError& e) {
+    EXPECT_NE(std::string(e.what()).find("without random parts"), std::string::npos) << e.what();
+  }
+}
+
 // ----------------------------------------------------------------------------- mass (§3.2)
 
 TEST(MassRig, RestsFullyMartensiticNearThesisStrain) {

@@ -603,6 +603,25 @@ PlantWireDraw draw_wire(const Rig& rig, bool apply, std::mt19937_64& rng) {
   return d;
 }
 
+Rig with_mismatch_folded_in(const Rig& rig) {
+  const Mismatch& mm = rig.mismatch;
+  if (mm.tau_rel_sigma != 0 || mm.c_rel_sigma != 0 || mm.transformation_stress_sigma_MPa != 0 ||
+      mm.prestrain_sigma != 0 || mm.prestrain_offset != 0) {
+    throw RigError(rig.source + ": mismatch: only a mismatch without random parts (*_sigma) and without "
+                   "prestrain_offset can be folded into the model; rig '" + rig.name + "' has them");
+  }
+  Rig out = rig;
+  // as draw_wire / make_free_wire / the plants' reset() apply it
+  out.material = shifted_transformation_stresses(rig.material, mm.transformation_stress_offset_MPa, rig.ambient_C);
+  out.wire.tau_s *= mm.tau_scale;
+  out.wire.c_K_per_A2 *= mm.c_scale;
+  out.ambient_C += mm.ambient_offset_K;
+  if (out.beam) out.beam->thermal.heat_transfer_W_per_m2K *= mm.heat_transfer_scale;
+  out.mismatch = Mismatch{};
+  out.mismatch.seed = mm.seed;
+  return out;
+}
+
 Material PlantWireDraw::material_for(const Rig& rig) const {
   return shifted_transformation_stresses(rig.material, stress_offset_MPa, rig.ambient_C);
 }

@@ -76,6 +76,14 @@ std::unique_ptr<Plant> make_plant(const Rig& rig, bool apply_mismatch);
 /// taken at the rig's ambient temperature).
 Material shifted_transformation_stresses(const Material& m, double offset_MPa, double at_C);
 
+/// The rig whose nominal model is its own virtual plant: the mismatch folded into the
+/// parameters (ambient, the wires' tau and c, the transformation stresses, the beam's H) and none
+/// left (the seed stays: same sensor noise). For studies of how much of a run's error is model
+/// error, e.g. an Ipopt schedule made for the true plant (`smactl schedule --fold-mismatch`).
+/// Throws RigError for mismatches with random parts (the sigmas) or a pre-strain offset: those
+/// differ per wire or are not a parameter of the rig file.
+Rig with_mismatch_folded_in(const Rig& rig);
+
 /// Zero-stress state of a wire pre-strained at ambient temperature (Prestrain), with
 /// prestrain_offset added to the strain. Throws RigError if no admissible state has that strain.
 WireState<double> prestrained_state(const Material& m, const Prestrain& p, double ambient_C,
