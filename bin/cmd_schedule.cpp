@@ -122,7 +122,9 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                   {"sustained_samples", ip.active_sustained},
                   {"pi_reference", {{"advised", ip.pi_reference},
                                     {"model_ol_pi_rms_planned", ip.closed_loop_rms_planned},
-                                    {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}}};
+                                    {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}},
+                  {"kept_warm_start", ip.kept_warm_start},
+                  {"model_ol_pi_rms_warm_start", ip.closed_loop_rms_warm_start}};
   }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
     double sq = 0, mx = 0;
@@ -160,7 +162,11 @@ void run_schedule_cmd(const ScheduleOptions& o) {
               << "), max " << ip.predicted_max_abs << "\n";
     std::cout << "  PI reference advised: " << ip.pi_reference << " (ol+pi on the model rig: RMS "
               << ip.closed_loop_rms_planned << " following the plan, " << ip.closed_loop_rms_desired
-              << " following the reference)\n";
+              << " following the reference; the thesis open loop + PI " << ip.closed_loop_rms_warm_start << ")\n";
+    if (ip.kept_warm_start) {
+      std::cout << "  written: the thesis open loop (clipped to the limits), which tracks better in closed loop on "
+                   "the model rig than Ipopt's schedule\n";
+    }
     std::cout << "  active: I_max " << ip.active_current_max << ", zero current " << ip.active_current_zero
               << ", theta_max " << ip.active_temperature << ", heating rate " << ip.active_rate
               << " samples; max wire temperature " << ip.max_temperature_C << " C, max heating rate "

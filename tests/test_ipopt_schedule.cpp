@@ -8,6 +8,7 @@
 
 #include <limits>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -78,7 +79,12 @@ TEST(IpoptSchedule, AdvisesThePiReferenceThatTracksBetterOnTheModelRig) {
               res.pi_reference.c_str());
   ASSERT_GT(res.closed_loop_rms_planned, 0.0);
   ASSERT_GT(res.closed_loop_rms_desired, 0.0);
-  EXPECT_EQ(res.pi_reference, res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired");
+  ASSERT_GT(res.closed_loop_rms_warm_start, 0.0);
+  const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
+  // the warm start is written only where it tracks better in that closed loop
+  EXPECT_EQ(res.kept_warm_start, res.closed_loop_rms_warm_start < ipopt_closed);
+  EXPECT_EQ(res.pi_reference, res.kept_warm_start || res.closed_loop_rms_planned > res.closed_loop_rms_desired
+                                  ? "desired" : "planned");
   EXPECT_EQ(res.schedule.metadata.at("pi_reference"), res.pi_reference);
   // with the PI on the plan the model rig realises the plan: its error is the plan's own, up to
   // the sensor (6 um LVDT), the DA's 0.5 mA and the dynamics the quasi-static plan leaves out

@@ -843,6 +843,10 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   double best_violation = violation(run, current, dt, lim);
   std::vector<std::vector<double>> best_current = current;
   ModelRun best_run = run;
+  // the warm start (clipped to the limits), a candidate to the end (below)
+  const std::vector<std::vector<double>> warm_current = current;
+  const ModelRun warm_run = run;
+  const double warm_rms = best_rms, warm_max = best_max, warm_violation = best_violation;
   std::vector<std::vector<BranchSpec>> last_branches;
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -1093,6 +1097,67 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       }
     }
   }
+  // What is written is chosen for how it is used, ol+pi, by running the closed loops on the model
+  // rig (the rig without mismatch: the rig's own mismatch is unknown here):
+  //  - the PI reference (runtime::PiReference) for Ipopt's schedule: the plan, so that the PI
+  //    corrects only the rig's departure from it, or the reference, where the plan is poor (the
+  //    frozen branches can leave Ipopt near a poor warm start: block waves);
+  //  - Ipopt's schedule, or the warm start (the thesis open loop, with the PI on the reference as
+  //    in §3.2.1) where that tracks better in closed loop: an open-loop gain below the sensor's
+  //    resolution can cost more in closed loop than it wins (the differential's sharp currents).
+  {
+    md::Rig model_rig = rig;
+    model_rig.mismatch = md::Mismatch{};
+    md::VirtualRig vr(model_rig);
+    const std::size_t n_out = plant->outputs().size();
+    const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {
+      tr::Schedule s = sched;
+      s.current_A = cur;
+      for (std::size_t o2 = 0; o2 < n_out; ++o2) s.pred[o2] = r.y[o2];
+      s.metadata["method"] = "ipopt";
+      return s;
+    };
+    const auto closed_loop_rms = [&](const tr::Schedule& s, rt::PiReference ref) {
+      vr.reset();
+      const rt::ClosedLoopResult r = rt::run_schedule(vr, s, rt::ControllerMode::open_loop_pi, {}, ref);
+      const md::RunLog& log = r.log;
+      double total = 0;
+      for (std::size_t o2 = 0; o2 < n_out; ++o2) {
+        const md::OutputInfo& oi = plant->outputs()[o2];
+        const std::string name = oi.name + "_" + oi.file_unit;
+        const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
+        double sq = 0;
+        int n = 0;
+        for (const auto& row : log.rows) {
+          if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
+          sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
+          ++n;
+        }
+        total += n ? std::sqrt(sq / n) : 0.0;  // summed over outputs like score()
+      }
+      return total;
+    };
+    const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
+    res.closed_loop_rms_planned = closed_loop_rms(ipopt_plan, rt::PiReference::planned);
+    res.closed_loop_rms_desired = closed_loop_rms(ipopt_plan, rt::PiReference::desired);
+    res.pi_reference = res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired";
+    const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
+    res.closed_loop_rms_warm_start = closed_loop_rms(with_plan(warm_current, warm_run), rt::PiReference::desired);
+    if (best_current != warm_current && warm_violation <= best_violation &&
+        res.closed_loop_rms_warm_start < ipopt_closed) {
+      res.kept_warm_start = true;
+      res.pi_reference = "desired";
+      best_current = warm_current;
+      best_run = warm_run;
+      best_rms = warm_rms;
+      best_max = warm_max;
+      best_violation = warm_violation;
+    }
+    sched.metadata["pi_reference"] = res.pi_reference;
+    sched.metadata["schedule"] =
+        res.kept_warm_start ? "the thesis open loop (clipped to the limits): Ipopt's tracked worse in closed loop on the model rig"
+                            : "Ipopt's";
+  }
   res.predicted_rms = best_rms;
 
   res.predicted_max_abs = best_max;
@@ -1139,40 +1204,6 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         if (rate >= lim.rate_max * (1 - 1e-3)) ++res.active_rate;
       }
     }
-  }
-  // What the runtime's PI should follow (runtime::PiReference): the plan, so that it corrects
-  // only the rig's departure from it, or the reference, where the plan is poor (the frozen
-  // branches can leave Ipopt near a bad warm start: block waves). Decided by running both
-  // closed loops on the model rig (no mismatch: the rig's own mismatch is unknown here).
-  {
-    md::Rig model_rig = rig;
-    model_rig.mismatch = md::Mismatch{};
-    md::VirtualRig vr(model_rig);
-    const auto closed_loop_rms = [&](rt::PiReference ref) {
-      vr.reset();
-      const rt::ClosedLoopResult r = rt::run_schedule(vr, sched, rt::ControllerMode::open_loop_pi, {}, ref);
-      const md::RunLog& log = r.log;
-      double total = 0;
-      for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
-        const md::OutputInfo& oi = plant->outputs()[o2];
-        const std::string name = oi.name + "_" + oi.file_unit;
-        const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
-        double sq = 0;
-        int n = 0;
-        for (const auto& row : log.rows) {
-          if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
-          sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
-          ++n;
-        }
-        total += n ? std::sqrt(sq / n) : 0.0;  // summed over outputs like score()
-      }
-      return total;
-    };
-    sched.metadata["method"] = "ipopt";
-    res.closed_loop_rms_planned = closed_loop_rms(rt::PiReference::planned);
-    res.closed_loop_rms_desired = closed_loop_rms(rt::PiReference::desired);
-    res.pi_reference = res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired";
-    sched.metadata["pi_reference"] = res.pi_reference;
   }
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.schedule = sched;

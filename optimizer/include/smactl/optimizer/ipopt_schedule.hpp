@@ -64,7 +64,11 @@ struct IpoptResult {
   /// "desired"; the schedule's '# pi_reference:'): the one whose ol+pi run on the model rig
   /// (the rig file without mismatch) tracks better, RMS of both after the preparation segment.
   std::string pi_reference;
-  double closed_loop_rms_planned = 0, closed_loop_rms_desired = 0;
+  double closed_loop_rms_planned = 0, closed_loop_rms_desired = 0;  ///< Ipopt's schedule
+  double closed_loop_rms_warm_start = 0;  ///< the thesis open loop + PI on the reference, same run
+  /// The warm start is written instead of Ipopt's schedule: it tracked better in closed loop on
+  /// the model rig (an open-loop gain Ipopt found did not survive the PI, the sensor, the DA).
+  bool kept_warm_start = false;
 };
 
 /// Largest relative difference between the NLP's analytic objective gradient and central finite
