@@ -83,7 +83,7 @@ TEST(IpoptSchedule, AdvisesThePiReferenceThatTracksBetterOnTheModelRig) {
   const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
   // the warm start is written only where it tracks better in that closed loop
   EXPECT_EQ(res.kept_warm_start, res.closed_loop_rms_warm_start < ipopt_closed);
-  EXPECT_EQ(res.pi_reference, res.kept_warm_start || res.closed_loop_rms_planned > res.closed_loop_rms_desired
+  EXPECT_EQ(res.pi_reference, res.kept_warm_start || res.closed_loop_rms_planned >= res.closed_loop_rms_desired
                                   ? "desired" : "planned");
   EXPECT_EQ(res.schedule.metadata.at("pi_reference"), res.pi_reference);
   // with the PI on the plan the model rig realises the plan: its error is the plan's own, up to

@@ -883,6 +883,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // A trust region: x0.5 on acceptance, x3 on rejection, five rejections in a row end it. (The
   // frozen-branch model is good only near the accepted schedule: x0.1 / x10 steps overshot it
   // and the loop stopped early, e.g. the mass sawtooth at 10 s stopped at 0.261 mm, now 0.137.)
+  // (rho0 = 1, or x0.7 on acceptance, were tried: no better on the mass, bias-spring and
+  // differential rows of docs/ipopt.md, some rows worse)
   constexpr double kRho0 = 0.1, kShrink = 0.5, kGrow = 3;
   constexpr int kMaxRejections = 5;
   double rho = kRho0;
@@ -1138,13 +1140,26 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       return total;
     };
     const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
-    res.closed_loop_rms_planned = closed_loop_rms(ipopt_plan, rt::PiReference::planned);
+    // a plan within the sensor's resolution of the reference everywhere after the preparation is
+    // the reference to the rig: no run needed (the frame's, whose runs cost seconds)
+    double plan_gap = 0;
+    for (std::size_t o2 = 0; o2 < n_out; ++o2) {
+      for (std::size_t k = 0; k < sched.rows(); ++k) {
+        if (sched.time_s[k] - sched.time_s[0] < res.preparation_s - 1e-9) continue;
+        plan_gap = std::max(plan_gap, std::abs(sched.ref[o2][k] - best_run.y[o2][k]));
+      }
+    }
+    const bool plan_is_reference = plan_gap < resolution_file;
     res.closed_loop_rms_desired = closed_loop_rms(ipopt_plan, rt::PiReference::desired);
-    res.pi_reference = res.closed_loop_rms_planned <= res.closed_loop_rms_desired ? "planned" : "desired";
+    res.closed_loop_rms_planned =
+        plan_is_reference ? res.closed_loop_rms_desired : closed_loop_rms(ipopt_plan, rt::PiReference::planned);
+    res.pi_reference = res.closed_loop_rms_planned < res.closed_loop_rms_desired ? "planned" : "desired";
     const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
-    res.closed_loop_rms_warm_start = closed_loop_rms(with_plan(warm_current, warm_run), rt::PiReference::desired);
-    if (best_current != warm_current && warm_violation <= best_violation &&
-        res.closed_loop_rms_warm_start < ipopt_closed) {
+    const bool same_as_warm = best_current == warm_current;
+    res.closed_loop_rms_warm_start =
+        same_as_warm ? res.closed_loop_rms_desired
+                     : closed_loop_rms(with_plan(warm_current, warm_run), rt::PiReference::desired);
+    if (!same_as_warm && warm_violation <= best_violation && res.closed_loop_rms_warm_start < ipopt_closed) {
       res.kept_warm_start = true;
       res.pi_reference = "desired";
       best_current = warm_current;
