@@ -895,7 +895,14 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     resolution_file += std::max(rig.sensors[i].resolution, rig.sensors[i].noise_sigma) *
                        plant->outputs()[i].file_per_si;
   }
-  for (int outer = 0; outer < o.max_outer_iterations; ++outer) {
+  // nothing to gain on the model: the feasible warm start already tracks within a sixth of the
+  // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
+  const bool nothing_to_gain = !g_gradient_check && best_violation == 0 && best_rms < resolution_file / 6.0;
+  if (nothing_to_gain) {
+    res.ipopt_status = "Not_Run_Warm_Start_Within_Sensor_Resolution";
+    res.converged = true;
+  }
+  for (int outer = 0; !nothing_to_gain && outer < o.max_outer_iterations; ++outer) {
     res.outer_iterations = outer + 1;
     current = best_current;
     run = best_run;
