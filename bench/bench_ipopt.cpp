@@ -55,8 +55,8 @@ BENCHMARK(BM_IpoptMass)->Arg(200)->Arg(800)->Arg(3200)->Arg(12800)->Unit(benchma
 
 // Frame at 50 Hz: the saddle of Table 5.10 (beams +, -, +, -), a 0.2 1/m sinusoid of period 10 s
 // over four periods (2000 samples per beam, four beams). Arg 0: the rig file's limits, where the
-// thesis open loop is already exact on the model and no NLP is solved; arg 1: a 20 K/s heating
-// rate limit the open loop breaks, so the four NLPs are solved.
+// thesis open loop is already exact on the model and no NLP is solved; arg 1: a 0.3 A sustained-
+// current limit the open loop breaks (it needs 0.34 A), so the four NLPs are solved.
 void BM_IpoptFrame(benchmark::State& state) {
   md::Rig r = model("frame");
   r.sample_rate_Hz = 50;
@@ -71,7 +71,7 @@ void BM_IpoptFrame(benchmark::State& state) {
   op::IpoptOptions o;
   o.preparation_s = 0;
   o.verbose = std::getenv("SMACTL_BENCH_VERBOSE") != nullptr;
-  if (state.range(0) == 1) o.max_heating_rate_K_per_s = 20;
+  if (state.range(0) == 1) o.max_sustained_current_A = 0.3;
   op::IpoptResult res;
   for (auto _ : state) {
     res = op::ipopt_schedule(r, m, o);
