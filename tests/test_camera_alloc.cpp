@@ -1,7 +1,7 @@
 // No heap allocation in CameraDaq::read (runtime/camera/src/camera_daq.cpp), the frame camera
 // as the runtime's curvature sensor inside the real-time loop (`smactl run --camera`). As in
-// test_runtime_alloc.cpp: global operator new/delete are replaced by counting versions that
-// count only on a thread that has switched counting on; RunOptions' on_loop_enter /
+// test_runtime_alloc.cpp: global operator new/delete are replaced by counting versions
+// (alloc_counter.hpp) that count only on a thread that has switched counting on; RunOptions' on_loop_enter /
 // on_loop_exit switch it on for the loop thread between the first and the last tick, so every
 // CameraDaq::read of the run is inside the counted span (the log thread, which formats and
 // allocates, is not the loop and is not counted). Its own executable, so that the replaced
@@ -31,6 +31,8 @@
 
 #include <gtest/gtest.h>
 
+#include "alloc_counter.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -41,38 +43,9 @@
 #include <filesystem>
 #include <new>
 
-namespace {
-thread_local bool t_counting = false;
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept {
-  return operator new(n, t);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+using alloc_counter::g_allocations;
+using alloc_counter::start_counting;
+using alloc_counter::stop_counting;
 
 namespace {
 
@@ -81,13 +54,6 @@ namespace cam = smactl::runtime::camera;
 namespace md = smactl::models;
 namespace fs = std::filesystem;
 
-void start_counting() {
-  g_allocations = 0;
-  t_counting = true;
-}
-void stop_counting() {
-  t_counting = false;
-}
 
 /// A schedule for the frame rig: `ticks` rows at the rig's rate, every wire heated with a
 /// current that steps up and down, so that the frame bends and the curvatures change.

@@ -2,7 +2,8 @@
 // counting versions that count only on a thread that has switched counting on; RunOptions'
 // on_loop_enter / on_loop_exit hooks switch it on for the loop thread between the first and
 // the last tick. The log thread (which formats text and allocates) is not counted: it is not
-// the loop. Its own executable, so that the replaced operators touch nothing else.
+// the loop. Its own executable, so that the replaced operators (alloc_counter.hpp) touch
+// nothing else.
 #include <smactl/models/rig.hpp>
 #include <smactl/models/virtual_rig.hpp>
 #include <smactl/runtime/clock.hpp>
@@ -14,41 +15,20 @@
 
 #include <gtest/gtest.h>
 
+#include "alloc_counter.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
 
-namespace {
-thread_local bool t_counting = false;
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using alloc_counter::g_allocations;
+using alloc_counter::start_counting;
+using alloc_counter::stop_counting;
 
 namespace {
 
 namespace rt = smactl::runtime;
-
-void start_counting() {
-  g_allocations = 0;
-  t_counting = true;
-}
-void stop_counting() { t_counting = false; }
 
 /// A first-order plant behind the DAQ interface; nothing in it allocates.
 class PlantDaq final : public rt::Daq {
