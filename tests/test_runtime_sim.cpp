@@ -303,4 +303,31 @@ TEST(RuntimeSim, ScheduleColumnsAreMatchedToTheRig) {
   }
 }
 
+TEST(RuntimeSim, ScheduleFilePlanAndPiReferenceAdvice) {
+  // pred_q_mm becomes the plan (SI), '# method:' and '# pi_reference:' the advice; an advice
+  // other than planned / desired is refused with the file and header line
+  const md::Rig rig = md::resolve_rig("mass");
+  md::VirtualRig vr(rig);
+  const rt::RuntimeConfig cfg = rt::runtime_config(vr);
+  smactl::trajectories::Schedule s = mass_schedule();
+  s.header_line = 4;
+  s.pred_columns = {"q_mm", "temperature_wire_C"};
+  s.pred = {std::vector<double>(s.rows(), 8.0), std::vector<double>(s.rows(), 22.0)};
+  s.metadata["method"] = "ipopt";
+  s.metadata["pi_reference"] = "desired";
+  const rt::ScheduleData d = rt::schedule_data(s, cfg);
+  ASSERT_EQ(d.plan_si.size(), 1u);
+  ASSERT_EQ(d.plan_si[0].size(), s.rows());
+  EXPECT_DOUBLE_EQ(d.plan_si[0][7], 8.0e-3);
+  EXPECT_EQ(d.method, "ipopt");
+  EXPECT_EQ(d.pi_reference, "desired");
+  s.metadata["pi_reference"] = "plan";
+  try {
+    rt::schedule_data(s, cfg);
+    FAIL() << "accepted '# pi_reference: plan'";
+  } catch (const rt::ScheduleError& e) {
+    EXPECT_EQ(std::string(e.what()), "ramp.csv:4: '# pi_reference: plan' is not one of planned, desired");
+  }
+}
+
 }  // namespace
