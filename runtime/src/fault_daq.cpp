@@ -51,7 +51,7 @@ Fault parse_fault(const std::string& text) {
 }
 
 FaultInjectingDaq::FaultInjectingDaq(Daq& inner, std::vector<Fault> faults, void (*sleep)(double))
-    : inner_(inner), faults_(std::move(faults)), sleep_(sleep) {}
+    : ForwardingDaq(inner), faults_(std::move(faults)), sleep_(sleep) {}
 
 bool FaultInjectingDaq::active(FaultKind k, std::int64_t n, const Fault** which) const {
   for (const Fault& f : faults_) {
@@ -63,20 +63,9 @@ bool FaultInjectingDaq::active(FaultKind k, std::int64_t n, const Fault** which)
   return false;
 }
 
-DaqStatus FaultInjectingDaq::do_open() {
-  const DaqStatus s = inner_.open();
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
-}
-
 DaqStatus FaultInjectingDaq::do_configure(const RuntimeConfig& cfg) {
   stuck_value_.assign(cfg.outputs.size(), 0);
-  const DaqStatus s = inner_.configure(cfg);
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
-}
-
-DaqStatus FaultInjectingDaq::do_start() {
-  const DaqStatus s = inner_.start();
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+  return ForwardingDaq::do_configure(cfg);
 }
 
 DaqStatus FaultInjectingDaq::do_read(std::span<double> y) {
@@ -89,8 +78,7 @@ DaqStatus FaultInjectingDaq::do_read(std::span<double> y) {
   if (active(FaultKind::read_error, n)) {
     return fail(DaqStatus::read_error, "injected read error at tick %lld", static_cast<long long>(n));
   }
-  const DaqStatus s = inner_.read(y);
-  if (s != DaqStatus::ok) return fail(s, "%s", inner_.error_message());
+  if (const DaqStatus s = ForwardingDaq::do_read(y); s != DaqStatus::ok) return s;
   if (active(FaultKind::stuck, n)) {
     if (!stuck_captured_) {
       std::copy(y.begin(), y.end(), stuck_value_.begin());
@@ -107,12 +95,7 @@ DaqStatus FaultInjectingDaq::do_write(std::span<const double> current_A, std::sp
   if (active(FaultKind::write_error, n)) {
     return fail(DaqStatus::write_error, "injected write error at tick %lld", static_cast<long long>(n));
   }
-  const DaqStatus s = inner_.write(current_A, written_A);
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+  return ForwardingDaq::do_write(current_A, written_A);
 }
-
-DaqStatus FaultInjectingDaq::do_zero() { return inner_.stop(); }
-
-void FaultInjectingDaq::do_close() { inner_.close(); }
 
 }  // namespace smactl::runtime

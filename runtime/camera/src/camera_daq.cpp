@@ -5,16 +5,11 @@
 namespace smactl::runtime::camera {
 
 CameraDaq::CameraDaq(Daq& inner, CameraCurvatureSensor& sensor, ImageSource& source, bool replay_first_frame)
-    : inner_(inner),
+    : ForwardingDaq(inner),
       sensor_(sensor),
       source_(source),
       synthetic_(dynamic_cast<SyntheticSource*>(&source)),
       replay_first_(replay_first_frame) {}
-
-DaqStatus CameraDaq::do_open() {
-  const DaqStatus s = inner_.open();
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
-}
 
 DaqStatus CameraDaq::do_configure(const RuntimeConfig& cfg) {
   // Table 5.10's numbering: the camera gives exactly these four, in this order
@@ -27,8 +22,7 @@ DaqStatus CameraDaq::do_configure(const RuntimeConfig& cfg) {
                 "camera: rig '%s' has %zu outputs; the camera measures a frame's curvature1..4 (per_m)",
                 cfg.rig_name.c_str(), cfg.outputs.size());
   }
-  const DaqStatus s = inner_.configure(cfg);
-  if (s != DaqStatus::ok) return fail(s, "%s", inner_.error_message());
+  if (const DaqStatus s = ForwardingDaq::do_configure(cfg); s != DaqStatus::ok) return s;
   dt_s_ = cfg.sample_period_s();
   if (synthetic_) {
     const std::vector<std::string>& names = inner_.diagnostic_names();
@@ -53,14 +47,12 @@ DaqStatus CameraDaq::do_configure(const RuntimeConfig& cfg) {
 DaqStatus CameraDaq::do_start() {
   first_ = true;
   reads_ = 0;
-  const DaqStatus s = inner_.start();
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
+  return ForwardingDaq::do_start();
 }
 
 DaqStatus CameraDaq::do_read(std::span<double> y) {
   // the inner backend is read as well: the simulated plant samples its truth here
-  const DaqStatus s = inner_.read(y);
-  if (s != DaqStatus::ok) return fail(s, "%s", inner_.error_message());
+  if (const DaqStatus s = ForwardingDaq::do_read(y); s != DaqStatus::ok) return s;
   const std::int64_t n = reads_++;
   if (first_ && replay_first_) {
     first_ = false;
@@ -95,11 +87,6 @@ DaqStatus CameraDaq::do_read(std::span<double> y) {
   }
   for (int b = 0; b < kBeams; ++b) y[b] = psi_[b];
   return DaqStatus::ok;
-}
-
-DaqStatus CameraDaq::do_write(std::span<const double> current_A, std::span<double> written_A) {
-  const DaqStatus s = inner_.write(current_A, written_A);
-  return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message());
 }
 
 }  // namespace smactl::runtime::camera

@@ -82,4 +82,30 @@ class Daq {
   std::vector<std::string> no_names_;
 };
 
+/// A DAQ decorator: drives the lifecycle of an unopened `inner` backend and forwards every call
+/// and its error message to it. Decorators (fault injection, the frame's camera) override the
+/// calls they change and call the forwarding ones for the rest.
+class ForwardingDaq : public Daq {
+ public:
+  explicit ForwardingDaq(Daq& inner) : inner_(inner) {}
+  const char* name() const override { return inner_.name(); }
+  const std::vector<std::string>& diagnostic_names() const override { return inner_.diagnostic_names(); }
+  void diagnostics(std::span<double> out) const override { inner_.diagnostics(out); }
+
+ protected:
+  DaqStatus do_open() override { return forward(inner_.open()); }
+  DaqStatus do_configure(const RuntimeConfig& cfg) override { return forward(inner_.configure(cfg)); }
+  DaqStatus do_start() override { return forward(inner_.start()); }
+  DaqStatus do_read(std::span<double> outputs_si) override { return forward(inner_.read(outputs_si)); }
+  DaqStatus do_write(std::span<const double> current_A, std::span<double> written_A) override {
+    return forward(inner_.write(current_A, written_A));
+  }
+  DaqStatus do_zero() override { return inner_.stop(); }
+  void do_close() override { inner_.close(); }
+  /// s, with the inner backend's message recorded when it is not ok (no allocation).
+  DaqStatus forward(DaqStatus s) { return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message()); }
+
+  Daq& inner_;
+};
+
 }  // namespace smactl::runtime

@@ -23,28 +23,20 @@ struct Fault {
 /// ("@TICK[xCOUNT][:VALUE]"). Throws std::invalid_argument naming the text.
 Fault parse_fault(const std::string& text);
 
-class FaultInjectingDaq final : public Daq {
+class FaultInjectingDaq final : public ForwardingDaq {
  public:
   /// `inner` must be unopened; this object drives its lifecycle. `sleep` is called for stalls
   /// (real sleep by default; tests pass a simulated-clock advance).
   FaultInjectingDaq(Daq& inner, std::vector<Fault> faults, void (*sleep)(double s) = nullptr);
-  const char* name() const override { return inner_.name(); }
-  const std::vector<std::string>& diagnostic_names() const override { return inner_.diagnostic_names(); }
-  void diagnostics(std::span<double> out) const override { inner_.diagnostics(out); }
   std::int64_t reads() const { return reads_; }
 
  protected:
-  DaqStatus do_open() override;
   DaqStatus do_configure(const RuntimeConfig& cfg) override;
-  DaqStatus do_start() override;
   DaqStatus do_read(std::span<double> outputs_si) override;
   DaqStatus do_write(std::span<const double> current_A, std::span<double> written_A) override;
-  DaqStatus do_zero() override;
-  void do_close() override;
 
  private:
   bool active(FaultKind k, std::int64_t n, const Fault** which = nullptr) const;
-  Daq& inner_;
   std::vector<Fault> faults_;
   void (*sleep_)(double);
   std::int64_t reads_ = 0, writes_ = 0;

@@ -18,29 +18,21 @@
 
 namespace smactl::runtime::camera {
 
-class CameraDaq final : public Daq {
+class CameraDaq final : public ForwardingDaq {
  public:
   /// `inner` must be unopened; `sensor` must be open() on `source` already (a SyntheticSource
   /// is recognised and fed the plant's truth). `replay_first_frame`: the first read() reports
   /// the frame open() scanned (a replayed directory: tick k is frame k) instead of taking a
   /// new one. All referenced objects must outlive this one.
   CameraDaq(Daq& inner, CameraCurvatureSensor& sensor, ImageSource& source, bool replay_first_frame);
-  const char* name() const override { return inner_.name(); }
-  const std::vector<std::string>& diagnostic_names() const override { return inner_.diagnostic_names(); }
-  void diagnostics(std::span<double> out) const override { inner_.diagnostics(out); }
   std::int64_t rescans() const { return rescans_; }
 
  protected:
-  DaqStatus do_open() override;
   DaqStatus do_configure(const RuntimeConfig& cfg) override;
   DaqStatus do_start() override;
   DaqStatus do_read(std::span<double> outputs_si) override;
-  DaqStatus do_write(std::span<const double> current_A, std::span<double> written_A) override;
-  DaqStatus do_zero() override { return inner_.stop(); }
-  void do_close() override { inner_.close(); }
 
  private:
-  Daq& inner_;
   CameraCurvatureSensor& sensor_;
   ImageSource& source_;
   SyntheticSource* synthetic_;
