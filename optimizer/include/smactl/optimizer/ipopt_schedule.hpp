@@ -62,7 +62,8 @@ struct IpoptResult {
   double max_sustained_current_A = 0;  ///< the largest sustained RMS (models::Limits) reached
   /// What the runtime's PI should follow with this schedule (runtime::PiReference, "planned" or
   /// "desired"; the schedule's '# pi_reference:'): the one whose ol+pi run on the model rig
-  /// (the rig file without mismatch) tracks better, RMS of both after the preparation segment.
+  /// (the rig file without mismatch) tracks better; RMS of both after the preparation segment,
+  /// in the outputs' file units (mm, rad, 1/m), summed over outputs like predicted_rms.
   std::string pi_reference;
   double closed_loop_rms_planned = 0, closed_loop_rms_desired = 0;  ///< Ipopt's schedule
   double closed_loop_rms_warm_start = 0;  ///< the thesis open loop + PI on the reference, same run
