@@ -91,6 +91,47 @@ TEST(IpoptSchedule, AdvisesThePiReferenceThatTracksBetterOnTheModelRig) {
   EXPECT_NEAR(res.closed_loop_rms_planned, res.predicted_rms, 0.1 * res.predicted_rms);
 }
 
+// Per-wire amplifiers (amplifier: per-wire): the NLP may heat both wires of the pair at once,
+// e.g. pre-heat the antagonist before the switch; the one-amplifier NLP may not (3.15). On a
+// 5 s triangle the second wire's head start tracks better on the model than one amplifier can.
+TEST(IpoptSchedule, PerWireAmplifiersMayHeatBothWiresAndTrackBetterThanOne) {
+  md::Rig single = model("differential");
+  md::Rig per_wire = md::load_rig_file(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/differential-per-wire.yaml");
+  per_wire.mismatch = md::Mismatch{};
+  ASSERT_EQ(per_wire.amplifier, md::Amplifier::per_wire);
+  const double rest = rest_outputs_si(single)[0];
+  DesiredMotion m;
+  const double dt = 1.0 / single.sample_rate_Hz;
+  m.outputs_si.assign(1, {});
+  for (int k = 0; k * dt <= 20 + 1e-9; ++k) {
+    const double f = std::fmod(k * dt / 5.0, 1.0);
+    m.time_s.push_back(k * dt);
+    m.outputs_si[0].push_back(rest + 1.5e-3 * (2 * std::abs(2 * f - 1) - 1));
+  }
+  IpoptOptions o;
+  o.max_outer_iterations = 6;
+  const IpoptResult one = ipopt_schedule(single, m, o);
+  const IpoptResult two = ipopt_schedule(per_wire, m, o);
+  ASSERT_EQ(two.schedule.channels, (std::vector<std::string>{"wire1", "wire2"}));
+  int both = 0;
+  for (std::size_t k = 0; k < two.schedule.time_s.size(); ++k) {
+    const double i1 = two.schedule.current_A[0][k], i2 = two.schedule.current_A[1][k];
+    EXPECT_GE(i1, 0.0);
+    EXPECT_GE(i2, 0.0);
+    EXPECT_LE(std::max(i1, i2), per_wire.limits.max_current_A);
+    both += i1 > 0.05 && i2 > 0.05;
+  }
+  std::printf("[ ipopt ] differential, 5 s triangle: predicted RMS one amplifier %.4f mm, per wire %.4f mm "
+              "(thesis open loop %.4f, %.4f); %d samples with both wires above 50 mA\n",
+              one.predicted_rms, two.predicted_rms, one.inverse_rms, two.inverse_rms, both);
+  EXPECT_TRUE(two.feasible);
+  EXPECT_LE(two.max_temperature_C, per_wire.limits.max_temperature_C + 1e-6);
+  EXPECT_LE(two.max_heating_rate_K_per_s, per_wire.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  EXPECT_NEAR(two.inverse_rms, one.inverse_rms, 1e-12);  // the same warm start, split over two channels
+  EXPECT_GT(both, 20);
+  EXPECT_LT(two.predicted_rms, one.predicted_rms);
+}
+
 TEST(IpoptSchedule, TighterLimitsAreRespected) {
   const md::Rig r = model("mass");
   IpoptOptions o;

@@ -3,6 +3,7 @@
 // in the Rig struct; every user mistake gives a RigError naming the source, the YAML position
 // (line:column), the key and the bad value.
 #include <smactl/models/material.hpp>
+#include <smactl/models/plant.hpp>
 #include <smactl/models/rig.hpp>
 
 #include <gtest/gtest.h>
@@ -387,6 +388,42 @@ TEST(RigValues, DifferentialRigTable35) {
   ASSERT_EQ(r.pi.size(), 1u);
   EXPECT_SI(r.pi[0].kp, 1799.0);
   EXPECT_SI(r.pi[0].ti_s, 4.0);
+}
+
+// amplifier: per-wire (docs/formats.md): a differential pair with one amplifier per wire has two
+// unsigned channels wire1, wire2, whose pi: and daq.outputs: keys they are
+TEST(RigValues, PerWireAmplifiersGiveTwoChannels) {
+  const md::Rig single = md::parse_rig(kDifferential, "differential-base.yaml");
+  EXPECT_EQ(single.amplifier, md::Amplifier::single);
+  EXPECT_EQ(single.channel_names(), (std::vector<std::string>{"pair"}));
+  const std::string t = with(with(kDifferential, "type: differential\n", "type: differential\namplifier: per-wire\n"),
+                             "  pair: {kp_A2_per_m: 3000, ti_s: 3.8}\n",
+                             "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n  wire2: {kp_A2_per_m: 2000, ti_s: 3.0}\n");
+  const md::Rig r = md::parse_rig(t, "per-wire.yaml");
+  EXPECT_EQ(r.amplifier, md::Amplifier::per_wire);
+  EXPECT_EQ(r.channel_names(), (std::vector<std::string>{"wire1", "wire2"}));
+  EXPECT_EQ(r.channel_count(), 2);
+  EXPECT_EQ(r.output_count(), 1);
+  ASSERT_EQ(r.pi.size(), 2u);
+  EXPECT_EQ(r.pi[1].ti_s, 3.0);
+  const auto plant = md::make_plant(r, false);
+  ASSERT_EQ(plant->channels().size(), 2u);
+  EXPECT_FALSE(plant->channels()[0].is_signed);
+  EXPECT_EQ(plant->channels()[0].positive_wires, std::vector<int>{0});
+  EXPECT_EQ(plant->channels()[1].positive_wires, std::vector<int>{1});
+  EXPECT_EQ(plant->channels()[0].output_sign, -plant->channels()[1].output_sign);
+  // the pair's gains under the single amplifier's key are refused with the keys it expects
+  const std::string old_pi = with(kDifferential, "type: differential\n", "type: differential\namplifier: per-wire\n");
+  const std::string e1 = rig_error(old_pi);
+  EXPECT_CONTAINS(e1, "unknown key 'pi.pair'");
+  EXPECT_CONTAINS(e1, "wire1");
+  const std::string bad = with(kDifferential, "type: differential\n", "type: differential\namplifier: dual\n");
+  const std::string e2 = rig_error(bad);
+  EXPECT_CONTAINS(e2, pos("broken.yaml", bad, "dual"));
+  EXPECT_CONTAINS(e2, "value 'dual' is not an amplifier set-up");
+  // a one-wire rig has no pair to drive
+  const std::string on_mass = with(kMass, "ambient_C: 22\n", "ambient_C: 22\namplifier: per-wire\n");
+  EXPECT_CONTAINS(rig_error(on_mass), "unknown key 'amplifier'");
 }
 
 TEST(RigValues, FingerGeometryTable47) {

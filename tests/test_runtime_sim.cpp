@@ -5,6 +5,7 @@
 // Table 3.3 at 20 Hz, schedules of 3 s.
 #include <smactl/models/rig.hpp>
 #include <smactl/models/virtual_rig.hpp>
+#include <smactl/runtime/closed_loop.hpp>
 #include <smactl/runtime/fault_daq.hpp>
 #include <smactl/runtime/log_sink.hpp>
 #include <smactl/runtime/loop.hpp>
@@ -328,6 +329,61 @@ TEST(RuntimeSim, ScheduleFilePlanAndPiReferenceAdvice) {
   } catch (const rt::ScheduleError& e) {
     EXPECT_EQ(std::string(e.what()), "ramp.csv:4: '# pi_reference: plan' is not one of planned, desired");
   }
+}
+
+// Per-wire amplifiers (rig key amplifier: per-wire): the pair's one PI routes its feedback by
+// taking current from the wire that works against it first. With one wire heated at a time by
+// the schedule, that is exactly the single amplifier's signed I = sign(u) sqrt|u| (3.15): the
+// same signed schedule, split over the two channels, must give the same currents and motion.
+TEST(RuntimeSim, PerWireAmplifiersWithOneWireHeatedActLikeTheSignedPair) {
+  const std::string dir = std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/";
+  md::VirtualRig single(md::load_rig_file(dir + "differential.yaml"));
+  md::VirtualRig per_wire(md::load_rig_file(dir + "differential-per-wire.yaml"));
+  ASSERT_EQ(per_wire.channels().size(), 2u);
+  const rt::RuntimeConfig cfg = rt::runtime_config(per_wire);
+  EXPECT_EQ(cfg.channels[0].partner, 1);
+  EXPECT_EQ(cfg.channels[1].partner, 0);
+  // 20 s at 20 Hz: a signed current switching wires every 2.5 s, a reference the PI must chase
+  smactl::trajectories::Schedule s1;
+  s1.metadata = {{"format", "smactl-schedule/1"}, {"rig", "differential"}, {"sample_rate_Hz", "20"}};
+  s1.ref_columns = {"q_mm"};
+  s1.channels = {"pair"};
+  s1.ref.assign(1, {});
+  s1.current_A.assign(1, {});
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * 0.05;
+    s1.time_s.push_back(t);
+    s1.ref[0].push_back(3.6 + 0.8 * std::sin(2 * M_PI * t / 10));
+    s1.current_A[0].push_back(0.45 * std::sin(2 * M_PI * t / 5));
+  }
+  smactl::trajectories::Schedule s2 = s1;
+  s2.channels = {"wire1", "wire2"};
+  s2.metadata["rig"] = "differential-per-wire";
+  s2.current_A.assign(2, std::vector<double>(400, 0.0));
+  for (int k = 0; k < 400; ++k) s2.current_A[s1.current_A[0][k] >= 0 ? 0 : 1][k] = std::abs(s1.current_A[0][k]);
+  const rt::ClosedLoopResult a = rt::run_schedule(single, s1, rt::ControllerMode::open_loop_pi);
+  const rt::ClosedLoopResult b = rt::run_schedule(per_wire, s2, rt::ControllerMode::open_loop_pi);
+  ASSERT_EQ(a.log.rows.size(), b.log.rows.size());
+  const std::size_t ip = a.log.column("current_pair_A"), i1 = b.log.column("current_wire1_A"),
+                    i2 = b.log.column("current_wire2_A"), qa = a.log.column("true_q_mm"), qb = b.log.column("true_q_mm");
+  double worst_current = 0, worst_q = 0, feedback = 0;
+  int both = 0, switches = 0;
+  for (std::size_t k = 0; k < a.log.rows.size(); ++k) {
+    const double I = a.log.rows[k][ip], w1 = b.log.rows[k][i1], w2 = b.log.rows[k][i2];
+    worst_current = std::max(worst_current, std::abs(I - (w1 - w2)));
+    worst_q = std::max(worst_q, std::abs(a.log.rows[k][qa] - b.log.rows[k][qb]));
+    both += w1 > 0 && w2 > 0;
+    feedback = std::max(feedback, std::abs(a.log.rows[k][a.log.column("u_fb_pair_A2")]));
+    if (k > 0) switches += (I > 0) != (a.log.rows[k - 1][ip] > 0);
+  }
+  std::printf("[ per-wire ] signed pair vs per-wire channels: max current difference %.3g A, max q difference "
+              "%.3g mm; PI feedback up to %.3f A^2, %d wire switches\n",
+              worst_current, worst_q, feedback, switches);
+  EXPECT_GT(feedback, 0.05) << "the PI must be doing something for the comparison to mean anything";
+  EXPECT_GE(switches, 6);
+  EXPECT_EQ(both, 0) << "the pair's PI never heats both wires when the schedule heats one";
+  EXPECT_LT(worst_current, 1e-9);
+  EXPECT_LT(worst_q, 1e-9);
 }
 
 }  // namespace

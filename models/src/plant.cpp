@@ -264,13 +264,21 @@ class TranslationalPlant final : public WirePlant {
     outputs_ = {{"q", "mm", 1e3}};
     const bool two_wires = rig.type == RigType::differential;
     ChannelInfo ch;
-    ch.name = two_wires ? "pair" : "wire";
-    ch.is_signed = two_wires;
+    ch.name = rig.channel_names().at(0);
+    ch.is_signed = two_wires && rig.amplifier == Amplifier::single;
     ch.positive_wires = {0};
-    if (two_wires) ch.negative_wires = {1};
+    if (ch.is_signed) ch.negative_wires = {1};
     ch.output = 0;
     ch.output_sign = -1.0;  // heating wire 1 shortens it: q falls
     channels_ = {ch};
+    if (two_wires && rig.amplifier == Amplifier::per_wire) {  // wire 2's own amplifier
+      ChannelInfo ch2;
+      ch2.name = rig.channel_names().at(1);
+      ch2.positive_wires = {1};
+      ch2.output = 0;
+      ch2.output_sign = 1.0;  // heating wire 2 shortens it and lengthens wire 1: q rises
+      channels_.push_back(ch2);
+    }
     wire_names_ = two_wires ? std::vector<std::string>{"wire1", "wire2"}
                             : std::vector<std::string>{"wire"};
     reset();

@@ -33,7 +33,9 @@ bool Mismatch::any() const {
          c_rel_sigma != 0 || transformation_stress_sigma_MPa != 0 || prestrain_sigma != 0;
 }
 
-int Rig::channel_count() const {
+int Rig::channel_count() const { return static_cast<int>(channel_names().size()); }
+
+int Rig::output_count() const {
   switch (type) {
     case RigType::finger: return 2;
     case RigType::frame: return 4;
@@ -41,7 +43,19 @@ int Rig::channel_count() const {
   }
 }
 
-int Rig::output_count() const { return channel_count(); }
+std::vector<std::string> Rig::channel_names() const {
+  switch (type) {
+    case RigType::mass:
+    case RigType::bias_spring: return {"wire"};
+    case RigType::differential:
+      return amplifier == Amplifier::per_wire ? std::vector<std::string>{"wire1", "wire2"}
+                                              : std::vector<std::string>{"pair"};
+    case RigType::finger: return {"joint1", "joint2"};
+    case RigType::beam: return {"beam"};
+    case RigType::frame: return {"beam1", "beam2", "beam3", "beam4"};
+  }
+  return {};
+}
 
 namespace {
 
@@ -317,26 +331,22 @@ void parse_pi(const YAML::Node& root, const Reader& rd, Rig& rig) {
   switch (rig.type) {
     case RigType::mass:
     case RigType::bias_spring:
-      channels = {"wire"};
       kp_key = "kp_A2_per_m";
       break;
     case RigType::differential:
-      channels = {"pair"};
       kp_key = "kp_A2_per_m";
       break;
     case RigType::finger:
-      channels = {"joint1", "joint2"};
       kp_key = "kp_A2_per_rad";
       break;
     case RigType::beam:
-      channels = {"beam"};
       kp_key = "kp_A2_m";  // A^2 per (1/m) of curvature error
       break;
     case RigType::frame:
-      channels = {"beam1", "beam2", "beam3", "beam4"};
       kp_key = "kp_A2_m";
       break;
   }
+  channels = rig.channel_names();
   const YAML::Node p = rd.section(root, "pi", true);
   rd.known(p, std::set<std::string>(channels.begin(), channels.end()), "pi.");
   for (const std::string& c : channels) {
@@ -445,21 +455,21 @@ void parse_camera(const YAML::Node& root, const Reader& rd, Rig& rig) {
 
 // --- runtime sections (issue 7, docs/runtime.md): daq: and safety: ---
 
-/// Output names and their file unit, channel names, of a rig type (as parse_sensors/parse_pi).
-void runtime_names(RigType t, std::vector<std::string>& outputs, std::string& unit,
+/// Output names and their file unit, channel names, of a rig (as parse_sensors/parse_pi).
+void runtime_names(const Rig& rig, std::vector<std::string>& outputs, std::string& unit,
                    std::vector<std::string>& channels) {
-  switch (t) {
-    case RigType::mass: outputs = {"q"}; unit = "mm"; channels = {"wire"}; break;
-    case RigType::bias_spring: outputs = {"q"}; unit = "mm"; channels = {"wire"}; break;
-    case RigType::differential: outputs = {"q"}; unit = "mm"; channels = {"pair"}; break;
-    case RigType::finger: outputs = {"phi1", "phi2"}; unit = "rad"; channels = {"joint1", "joint2"}; break;
-    case RigType::beam: outputs = {"curvature"}; unit = "per_m"; channels = {"beam"}; break;
+  switch (rig.type) {
+    case RigType::mass:
+    case RigType::bias_spring:
+    case RigType::differential: outputs = {"q"}; unit = "mm"; break;
+    case RigType::finger: outputs = {"phi1", "phi2"}; unit = "rad"; break;
+    case RigType::beam: outputs = {"curvature"}; unit = "per_m"; break;
     case RigType::frame:
       outputs = {"curvature1", "curvature2", "curvature3", "curvature4"};
       unit = "per_m";
-      channels = {"beam1", "beam2", "beam3", "beam4"};
       break;
   }
+  channels = rig.channel_names();
 }
 
 DaqChannelSpec parse_daq_channel(const YAML::Node& e, const Reader& rd, const std::string& pre,
@@ -492,7 +502,7 @@ void parse_daq(const YAML::Node& root, const Reader& rd, Rig& rig) {
   if (!d) return;
   std::vector<std::string> outs, chans;
   std::string unit;
-  runtime_names(rig.type, outs, unit, chans);
+  runtime_names(rig, outs, unit, chans);
   rd.known(d, {"device", "calibration_file", "inputs", "outputs"}, "daq.");
   DaqSpec spec;
   if (d["device"]) spec.device = d["device"].Scalar();
@@ -535,7 +545,7 @@ void parse_safety(const YAML::Node& root, const Reader& rd, Rig& rig) {
   SafetySpec& sp = rig.safety;
   std::vector<std::string> outs, chans;
   std::string unit;
-  runtime_names(rig.type, outs, unit, chans);
+  runtime_names(rig, outs, unit, chans);
   sp.max_tracking_error.assign(outs.size(), std::nullopt);
   sp.stuck_ticks = std::max(40, static_cast<int>(std::lround(2 * rig.sample_rate_Hz)));
   const YAML::Node s = rd.section(root, "safety", false);
@@ -637,6 +647,7 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   if (one_dof) keys.insert("mechanics");
   if (rig.type == RigType::bias_spring) keys.insert("spring");
   if (rig.type == RigType::differential || rig.type == RigType::finger || beam) keys.insert("prestrain");
+  if (rig.type == RigType::differential) keys.insert("amplifier");
   if (rig.type == RigType::finger) keys.insert("finger");
   if (beam) keys.insert("beam");
   if (rig.type == RigType::frame) keys.insert("camera");  // runtime/camera, §5.5.1
@@ -703,6 +714,14 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
                             rd.number(sp, "pretension_mm", "spring.") * 1e-3};
   }
   if (keys.count("prestrain")) parse_prestrain(root, rd, rig);
+  if (const YAML::Node a = root["amplifier"]) {  // before pi: and daq:, whose keys are the channels
+    if (!a.IsScalar() || (a.Scalar() != "single" && a.Scalar() != "per-wire")) {
+      throw RigError(where(source, a) + ": key 'amplifier': value '" + (a.IsScalar() ? a.Scalar() : "?") +
+                     "' is not an amplifier set-up (expected single: one amplifier whose sign picks the "
+                     "wire, channel 'pair'; or per-wire: one per wire, channels 'wire1' and 'wire2')");
+    }
+    rig.amplifier = a.Scalar() == "per-wire" ? Amplifier::per_wire : Amplifier::single;
+  }
   if (rig.type == RigType::finger) parse_finger(root, rd, rig);
   if (beam) {
     parse_beam(root, rd, rig);

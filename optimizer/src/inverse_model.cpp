@@ -385,11 +385,23 @@ InverseResult inverse_schedule(const md::Rig& rig, const DesiredMotion& motion,
   double prep = 0;
   const DesiredMotion m = with_preparation(motion, plant_outputs(*plant), o, dt, prep);
   std::vector<double> unused;
+  // per-wire amplifiers: the thesis's inverse model heats one wire at a time (3.15-3.22); its
+  // signed current goes to wire 1's amplifier when positive, to wire 2's when negative
+  const bool per_wire = rig.amplifier == md::Amplifier::per_wire;
+  md::Rig one_amplifier = rig;
+  one_amplifier.amplifier = md::Amplifier::single;
   InverseResult res = (rig.type == md::RigType::beam || rig.type == md::RigType::frame)
                           ? inverse_beam_rig(rig, m)
-                          : inverse_wire_rig(rig, m, o, unused);
+                          : inverse_wire_rig(one_amplifier, m, o, unused);
   res.preparation_s = prep;
   tr::Schedule& s = res.schedule;
+  if (per_wire) {
+    const std::vector<double> signed_A = s.current_A.at(0);
+    s.current_A.assign(2, std::vector<double>(signed_A.size(), 0.0));
+    for (std::size_t k = 0; k < signed_A.size(); ++k) s.current_A[signed_A[k] >= 0 ? 0 : 1][k] = std::abs(signed_A[k]);
+    s.channels.clear();
+    for (const md::ChannelInfo& c : plant->channels()) s.channels.push_back(c.name);
+  }
   s.time_s = m.time_s;
   for (std::size_t i = 0; i < n_out; ++i) {
     const md::OutputInfo& oi = plant->outputs()[i];

@@ -11,6 +11,7 @@
 #include <IpTNLP.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -876,7 +877,28 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("ipopt: initialisation failed");
 
   const std::vector<md::ChannelInfo>& channels = plant->channels();
-  std::vector<WarmStart> warm_start(channels.size());
+  // One NLP per output, over the wires of every channel that acts on it: a signed pair's sign
+  // picks its wire (3.15); per-wire amplifiers (Amplifier::per_wire) are two unsigned channels
+  // on one output, and both wires may be heated at every sample.
+  struct WireSlot {
+    int channel = 0;
+    double sign = 1;  ///< the channel current's sign that heats the wire
+    int wire = 0;
+  };
+  struct OutputGroup {
+    int output = 0;
+    std::vector<WireSlot> slots;
+  };
+  std::vector<OutputGroup> groups;
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const md::ChannelInfo& ch = channels[c];
+    auto g = std::find_if(groups.begin(), groups.end(), [&](const OutputGroup& x) { return x.output == ch.output; });
+    if (g == groups.end()) g = groups.insert(groups.end(), OutputGroup{ch.output, {}});
+    for (int w : ch.positive_wires) g->slots.push_back({static_cast<int>(c), 1.0, w});
+    for (int w : ch.negative_wires) g->slots.push_back({static_cast<int>(c), -1.0, w});
+    assert(g->slots.size() <= 2);  // ChannelNlp: at most a pair
+  }
+  std::vector<WarmStart> warm_start(groups.size());
   // Outer loop: linearise the hysteresis at the accepted schedule (its branch sequence), solve
   // with a proximal term rho |u - u_accepted|^2 as a trust region, judge the result by the exact
   // simulation, accept it if it is better (and widen the region) or reject it (and narrow it).
@@ -911,12 +933,13 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     last_branches = branches;
     std::vector<std::vector<double>> next = current;
     bool solved_all = true;
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      const md::ChannelInfo& ch = channels[c];
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+      const OutputGroup& group = groups[gi];
+      const int out = group.output;
       ChannelProblem p;
       p.N = N;
       p.dt = dt;
-      p.out_scale = plant->outputs()[ch.output].file_per_si;
+      p.out_scale = plant->outputs()[out].file_per_si;
       p.u_max = rig.limits.max_current_A * rig.limits.max_current_A;
       // margins for Ipopt's tolerances and, on the beam, for the modal model's error between
       // outer iterations (~1e-5 K per sample; the exact FEM judges the result)
@@ -928,15 +951,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       }
       p.smooth = o.smoothness_weight;
       p.exact_hessian = !std::getenv("SMACTL_IPOPT_GAUSS_NEWTON");
-      for (int k = 0; k < N; ++k) p.x_d.push_back(sched.ref[ch.output][k] / p.out_scale);
-      std::vector<int> ws = ch.positive_wires;
-      ws.insert(ws.end(), ch.negative_wires.begin(), ch.negative_wires.end());
+      for (int k = 0; k < N; ++k) p.x_d.push_back(sched.ref[out][k] / p.out_scale);
+      std::vector<int> ws;
+      for (const WireSlot& sl : group.slots) ws.push_back(sl.wire);
       p.W = static_cast<int>(ws.size());
       std::unique_ptr<OutputModel> output;
       if (beam) {
         // (file unit)^2 per A^4: the curvature's range, so that rho = 1 weighs like the wire rigs'
         double lo = kInf, hi = -kInf;
-        for (double v : sched.ref[ch.output]) lo = std::min(lo, v), hi = std::max(hi, v);
+        for (double v : sched.ref[out]) lo = std::min(lo, v), hi = std::max(hi, v);
         p.proximal = rho * std::max(1e-4, (hi - lo) * (hi - lo)) / 9.0;
         auto bo = std::make_unique<BeamOutput>();
         bo->material = &rig.material;
@@ -945,7 +968,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         bo->offset_m = rig.beam->section.wire_offset_m;
         bo->bending_stiffness_N_m2 = rig.beam->matrix_modulus_Pa * rig.beam->section.width_m *
                                      std::pow(rig.beam->section.thickness_m, 3) / 12.0;  // D J
-        for (int k = 0; k < N; ++k) bo->x_guess.push_back(run.y[ch.output][k] / p.out_scale);
+        for (int k = 0; k < N; ++k) bo->x_guess.push_back(run.y[out][k] / p.out_scale);
         for (int w : ws) bo->branch.push_back(branches[w]);
         for (std::size_t i = 0; i < modes.alpha.size(); ++i) {
           p.thermal.alpha.push_back(modes.alpha[i]);
@@ -958,11 +981,11 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         p.proximal = rho * p.out_scale * p.out_scale * 1e-6;  // (file unit)^2 per A^4, scaled
         auto wo = std::make_unique<WireOutput>();
         wo->plant = plant.get();
-        wo->dof = ch.output;
+        wo->dof = out;
         wo->t = sched.time_s;
-        for (int k = 0; k < N; ++k) wo->x_guess.push_back(run.y[ch.output][k] / p.out_scale);
-        if (channels.size() == 2) {
-          const int other = 1 - ch.output;
+        for (int k = 0; k < N; ++k) wo->x_guess.push_back(run.y[out][k] / p.out_scale);
+        if (plant->outputs().size() == 2) {
+          const int other = 1 - out;
           for (int k = 0; k < N; ++k) wo->x_other.push_back(sched.ref[other][k] / plant->outputs()[other].file_per_si);
         }
         for (int i = 0; i < p.W; ++i) {
@@ -982,19 +1005,17 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       }
       p.output = output.get();
       std::vector<std::vector<double>> u0;
-      double last_sign = 1;
-      std::vector<double> sign_at(N, 1.0);
-      for (int k = 0; k < N; ++k) {
-        if (current[c][k] > 0) last_sign = 1;
-        if (current[c][k] < 0) last_sign = -1;
-        sign_at[k] = last_sign;
-      }
       for (int i = 0; i < p.W; ++i) {
-        const double sg = i == 0 ? 1.0 : -1.0;
+        const int c = group.slots[i].channel;
+        const double sg = group.slots[i].sign;
+        // a signed pair heats one wire at a time (3.15): the wire its last nonzero sign picked
+        double last_sign = 1;
         std::vector<bool> al(N);
         std::vector<double> u(N);
         for (int k = 0; k < N; ++k) {
-          al[k] = p.W == 1 || sign_at[k] == sg;  // one wire of a pair at a time (3.15)
+          if (current[c][k] > 0) last_sign = 1;
+          if (current[c][k] < 0) last_sign = -1;
+          al[k] = !channels[c].is_signed || last_sign == sg;
           u[k] = (current[c][k] * sg > 0) ? current[c][k] * current[c][k] : 0.0;
         }
         p.allowed.push_back(al);
@@ -1008,7 +1029,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         for (int k = 0; k < N; ++k) p.offset[i][k] = run.temperature[ws[i]][k] - model_th[i][k];
       }
       p.u_ref = u0;
-      Ipopt::SmartPtr<ChannelNlp> nlp = new ChannelNlp(p, u0, &warm_start[c]);
+      Ipopt::SmartPtr<ChannelNlp> nlp = new ChannelNlp(p, u0, &warm_start[gi]);
       if (g_gradient_check) {  // analytic gradient against central differences at the start
         Index n = 0, m = 0, nj = 0, nh = 0;
         Ipopt::TNLP::IndexStyleEnum st;
@@ -1033,7 +1054,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         }
         return res;
       }
-      const bool have_warm = !warm_start[c].x.empty();
+      const bool have_warm = !warm_start[gi].x.empty();
       app->Options()->SetStringValue("warm_start_init_point", have_warm ? "yes" : "no");
       if (have_warm) {
         app->Options()->SetNumericValue("warm_start_bound_push", 1e-6);
@@ -1045,18 +1066,20 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       app->OptimizeTNLP(nlp);
       res.ipopt_status = nlp->status;
       res.ipopt_iterations += nlp->iterations;
-      if (!nlp->solution.x.empty()) warm_start[c] = nlp->solution;
+      if (!nlp->solution.x.empty()) warm_start[gi] = nlp->solution;
       if (nlp->u_solution.empty()) {
         solved_all = false;
         continue;
       }
+      for (int i = 0; i < p.W; ++i) std::fill(next[group.slots[i].channel].begin(), next[group.slots[i].channel].end(), 0.0);
       for (int k = 0; k < N; ++k) {
-        double I = 0;
         for (int i = 0; i < p.W; ++i) {
-          const double sg = i == 0 ? 1.0 : -1.0;
-          if (nlp->u_solution[i][k] > 0 && p.allowed[i][k]) I = sg * std::sqrt(nlp->u_solution[i][k]);
+          const WireSlot& sl = group.slots[i];
+          if (nlp->u_solution[i][k] > 0 && p.allowed[i][k]) {
+            next[sl.channel][k] = std::clamp(sl.sign * std::sqrt(nlp->u_solution[i][k]), -rig.limits.max_current_A,
+                                             rig.limits.max_current_A);
+          }
         }
-        next[c][k] = std::clamp(I, -rig.limits.max_current_A, rig.limits.max_current_A);
       }
     }
     if (!solved_all) break;

@@ -363,6 +363,46 @@ class Runner {
         u = std::clamp(u_ol_[c], lo, hi);
         saturated |= u != u_ol_[c];
         u_fb_[c] = 0;
+      } else if (ch.partner >= 0) {
+        // per-wire amplifiers of a pair: one PI on the signed input (wire 1 positive, as 3.15),
+        // its feedback first takes current from the wire that works against it, then adds to the
+        // other; with one wire heated by the schedule that is the signed pair's I = sign(u) sqrt|u|
+        const std::size_t p = static_cast<std::size_t>(ch.partner);
+        if (p < c) continue;  // done with its partner
+        const ChannelConfig& other = cfg_.channels[p];
+        u_ol_[p] = cfg_.mode == ControllerMode::pi ? 0.0 : input_from_current(s_.current_A[p][k]);
+        const double hi2 = std::min(other.max_current_A * other.max_current_A, rate_room_A2(2 * p));
+        const double u1_ol = std::clamp(u_ol_[c], 0.0, hi), u2_ol = std::clamp(u_ol_[p], 0.0, hi2);
+        const std::size_t out = static_cast<std::size_t>(ch.output);
+        const double pi_ref = s_.pi_follows_plan ? s_.plan_si[out][k] : ref_[out];
+        const double fb = pi_[c].update(pi_ref, y_good_[out], 0.0, -(hi2 - u2_ol + u1_ol), hi - u1_ol + u2_ol);
+        double u1 = u1_ol, u2 = u2_ol;
+        if (fb >= 0) {
+          const double d = std::min(fb, u2_ol);
+          u2 -= d;
+          u1 += fb - d;
+        } else {
+          const double d = std::min(-fb, u1_ol);
+          u1 -= d;
+          u2 += -fb - d;
+        }
+        u1 = std::clamp(u1, 0.0, hi);
+        u2 = std::clamp(u2, 0.0, hi2);
+        saturated |= pi_[c].saturated() || u1_ol != u_ol_[c] || u2_ol != u_ol_[p];
+        const double wanted2 = u_ol_[p] + (u2 - u2_ol);
+        wanted = u_ol_[c] + (u1 - u1_ol);
+        u_fb_[c] = u1 - u_ol_[c];
+        u_fb_[p] = u2 - u_ol_[p];
+        for (std::size_t w : {2 * c, 2 * p}) {
+          const double bound = w == 2 * c ? hi : hi2, want = w == 2 * c ? wanted : wanted2;
+          const double u_abs_w = w == 2 * c ? u_abs : other.max_current_A * other.max_current_A;
+          const bool limited = est_[w] && bound < u_abs_w && want > bound * (1 + 1e-9);
+          condition(EventKind::heating_rate, static_cast<int>(w), limited,
+                    limited ? heating_rate_K_per_s(w, want) : 0.0, sf.max_heating_rate_K_per_s, Policy::warn);
+        }
+        cmd_[c] = current_from_input(u1);
+        cmd_[p] = current_from_input(u2);
+        continue;
       } else {
         const std::size_t out = static_cast<std::size_t>(ch.output);
         const double pi_ref = s_.pi_follows_plan ? s_.plan_si[out][k] : ref_[out];

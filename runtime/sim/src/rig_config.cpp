@@ -100,6 +100,15 @@ RuntimeConfig runtime_config(const models::Rig& rig, const models::Plant& plant)
     }
     c.channels.push_back(cc);
   }
+  // per-wire amplifiers: two unsigned channels on one output are a pair with one PI
+  for (std::size_t a = 0; a < c.channels.size(); ++a) {
+    for (std::size_t b = 0; b < c.channels.size(); ++b) {
+      const ChannelConfig &x = c.channels[a], &y = c.channels[b];
+      if (a != b && !x.is_signed && !y.is_signed && x.output == y.output && x.output_sign == -y.output_sign) {
+        c.channels[a].partner = static_cast<int>(b);
+      }
+    }
+  }
   return c;
 }
 

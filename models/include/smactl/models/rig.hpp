@@ -27,6 +27,11 @@ class RigError : public std::runtime_error {
 enum class RigType { mass, bias_spring, differential, finger, beam, frame };
 const char* to_string(RigType t);
 
+/// How a differential pair is driven: one amplifier whose sign picks the heated wire (3.15), a
+/// signed channel `pair`; or one amplifier per wire (`amplifier: per-wire`), two unsigned channels
+/// `wire1`, `wire2` that may both be heated at once (the antagonist pre-heated, docs/ipopt.md).
+enum class Amplifier { single, per_wire };
+
 /// A free NiTi wire in air: geometry and the lumped thermal model 2.39.
 struct WireParameters {
   double l_ref_m = 0;       ///< unloaded austenite length at room temperature (§3.2)
@@ -174,6 +179,7 @@ struct Rig {
   double damping_N_s_per_m = 0;
   std::optional<BiasSpring> spring;
   Prestrain prestrain;            ///< differential, finger, beam
+  Amplifier amplifier = Amplifier::single;  ///< differential only
   std::optional<FingerParameters> finger;
   std::optional<BeamParameters> beam;   ///< beam and frame (four identical beams)
   std::optional<CameraParameters> camera;  ///< frame: the `camera:` section, if present
@@ -187,6 +193,8 @@ struct Rig {
 
   int channel_count() const;
   int output_count() const;
+  /// current_<name>_A of each channel, in the plant's order (pi: and daq.outputs: keys too)
+  std::vector<std::string> channel_names() const;
 };
 
 /// Parses a rig file's text; `source` names it in errors, `base_dir` resolves a relative

@@ -78,6 +78,9 @@ struct ChannelConfig {
   double ti_s = 1;
   WireThermal positive_wire, negative_wire;  ///< negative_wire only for a signed channel
   DaqChannelMap daq;
+  /// Per-wire amplifiers of a differential pair: the antagonist's channel (on the same output,
+  /// opposite output_sign), else -1. The pair has one PI, the first channel's (docs/runtime.md).
+  int partner = -1;
 };
 
 struct SafetyConfig {
