@@ -6,14 +6,16 @@
 # optimiser could reach without mismatch); Ipopt + PI with the schedule made for the rig's true
 # plant (--fold-mismatch, mass and bias spring: how much of the error is model error); last
 # column the Ipopt wall time.
-#  - mass, bias-spring, differential: sawtooth / sinusoid / block of 1.5 mm at periods 5, 10, 15 s,
+#  - mass, bias-spring, differential, differential-per-wire (examples/rigs/differential-per-wire.yaml:
+#    one amplifier per wire, both wires may be heated at once): sawtooth / sinusoid / block of 1.5 mm at periods 5, 10, 15 s,
 #    four periods; error in mm;
 #  - finger: sinusoids of 0.2 rad on joint 1 and on joint 2 (§4.7.1) and the tip circle 4.12, all
 #    at T = 20 s, three periods; error in degrees, RMS over both joints and all samples;
 #  - frame: saddle with sawtooth and sinusoid curvature of 0.2 1/m (Table 5.10) at 10 s, three
 #    periods; error in 1/m, RMS over all four beams and all samples.
 # Usage:
-#   scripts/ipopt-tracking.sh [rig ...]   (default: mass bias-spring differential finger frame)
+#   scripts/ipopt-tracking.sh [rig ...]   (default: mass bias-spring differential differential-per-wire
+#                                          finger frame)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -21,12 +23,16 @@ smactl=${SMACTL:-build/bin/smactl}
 work=out/ipopt-tracking
 mkdir -p "$work"
 rigs=("$@")
-[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential finger frame)
+[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger frame)
 
 # rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
-# periods, pooled over every output column (both joints, all four beams), times SCALE
+# periods, pooled over every output column (both joints, all four beams), times SCALE. A run that
+# a safety policy stopped (the rig files' temperature: stop) is marked "stopped T s (kind)": its
+# RMS is over the last two periods it ran, not comparable with a whole run.
 rms() {
   awk -F, -v period="$2" -v kind="$3" -v scale="$4" -v fmt="$5" '
+    /^# event:.*action=stop/ {split($0, f, " ")
+                             for (i in f) {if (f[i] ~ /^time_s=/) st = substr(f[i], 8); if (f[i] ~ /^kind=/) sk = substr(f[i], 6)}}
     /^#/ {next}
     !hdr {for (i = 1; i <= NF; i++) if ($i ~ /^ref_/) {name = substr($i, 5)
             for (j = 1; j <= NF; j++) if ($j == kind "_" name) {k++; r[k] = i; c[k] = j}}
@@ -35,11 +41,13 @@ rms() {
     END {t_end = t[n-1]; s = 0; m = 0
          for (j = 0; j < n; j++) if (t[j] > t_end - 2 * period + 1e-9)
            for (i = 1; i <= k; i++) {s += e[i, j]^2; m++}
-         printf fmt, scale * sqrt(s / m)}' "$1"
+         printf fmt, scale * sqrt(s / m)
+         if (st != "") printf " stopped %s s (%s)", st, sk}' "$1"
 }
 # row RIG LABEL PERIOD BASE SCALE FORMAT: schedules and simulations of BASE-traj.csv, one table row
 row() {
-  local rig=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode
+  local name=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode rig=$1
+  [ "$name" = differential-per-wire ] && rig=examples/rigs/differential-per-wire.yaml
   "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-inv.csv" >/dev/null
   start=$(date +%s.%N)
   "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
@@ -63,19 +71,19 @@ row() {
   esac
   local advice
   advice=$(sed -n 's/^# pi_reference: //p' "$b-ipopt.csv")
-  echo "| $rig | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") ($advice) | $(rms "$b-ipopt-ol+pi-plan.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi-ref.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $oracle | $secs |"
+  echo "| $name | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") ($advice) | $(rms "$b-ipopt-ol+pi-plan.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi-ref.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $oracle | $secs |"
 }
 
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for rig in "${rigs[@]}"; do
   case $rig in
-    mass | bias-spring | differential)
-      [ "$rig" = differential ] && offset=3.8 || offset=6.0
+    mass | bias-spring | differential | differential-per-wire)
+      [ "${rig%-per-wire}" = differential ] && offset=3.8 || offset=6.0
       for shape in sawtooth sinusoid block; do
         for period in 5 10 15; do
           b=$work/$rig-$shape-$period
-          "$smactl" trajectory --rig "$rig" --shape "$shape" --amplitude 1.5 --offset "$offset" \
+          "$smactl" trajectory --rig "${rig%-per-wire}" --shape "$shape" --amplitude 1.5 --offset "$offset" \
             --period "$period" --duration $((4 * period)) -o "$b-traj.csv" >/dev/null
           row "$rig" "$shape" "$period" "$b" 1 %.3f
         done
@@ -100,6 +108,6 @@ for rig in "${rigs[@]}"; do
           --period "$period" --duration $((3 * period)) -o "$b-traj.csv" >/dev/null
         row frame "${wave%-*} ${wave#*-} 0.2 1/m" "$period" "$b" 1 %.4f
       done ;;
-    *) echo "unknown rig $rig (mass, bias-spring, differential, finger, frame)" >&2; exit 2 ;;
+    *) echo "unknown rig $rig (mass, bias-spring, differential, differential-per-wire, finger, frame)" >&2; exit 2 ;;
   esac
 done

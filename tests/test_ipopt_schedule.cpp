@@ -110,6 +110,7 @@ TEST(IpoptSchedule, PerWireAmplifiersMayHeatBothWiresAndTrackBetterThanOne) {
   }
   IpoptOptions o;
   o.max_outer_iterations = 6;
+  o.may_keep_warm_start = false;  // the NLP's own schedules, whatever the closed loops say
   const IpoptResult one = ipopt_schedule(single, m, o);
   const IpoptResult two = ipopt_schedule(per_wire, m, o);
   ASSERT_EQ(two.schedule.channels, (std::vector<std::string>{"wire1", "wire2"}));
@@ -130,6 +131,10 @@ TEST(IpoptSchedule, PerWireAmplifiersMayHeatBothWiresAndTrackBetterThanOne) {
   EXPECT_NEAR(two.inverse_rms, one.inverse_rms, 1e-12);  // the same warm start, split over two channels
   EXPECT_GT(both, 20);
   EXPECT_LT(two.predicted_rms, one.predicted_rms);
+  std::printf("[ ipopt ] ol+pi on the model rig: one amplifier %.4f mm (PI on the plan) / %.4f (on the reference), "
+              "per wire %.4f / %.4f, thesis open loop + PI %.4f\n",
+              one.closed_loop_rms_planned, one.closed_loop_rms_desired, two.closed_loop_rms_planned,
+              two.closed_loop_rms_desired, two.closed_loop_rms_warm_start);
 }
 
 TEST(IpoptSchedule, TighterLimitsAreRespected) {

@@ -367,6 +367,45 @@ TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
   EXPECT_TRUE(log2.events.empty());
 }
 
+TEST(RuntimeLoop, SustainedCurrentLimitHoldsTheFilterToTheLimitEveryTick) {
+  // limits.max_sustained_current_A 0.5 A over a 1 s window (a = exp(-0.01)): 1 A asked for; the
+  // filter s_{k+1} = a s_k + (1 - a) I_k^2 (the NLP's, docs/ipopt.md) rises at 1 A until the room
+  // (0.25 - a s_k) / (1 - a) drops below 1 A^2, then holds s at 0.25 A^2 with I = 0.5 A exactly
+  rt::RuntimeConfig c = config();
+  c.mode = rt::ControllerMode::open_loop;
+  c.safety.max_temperature_C = 300;
+  c.safety.max_sustained_current_A = 0.5;
+  c.safety.sustained_window_s = 1.0;
+  FakeDaq d;
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  const rt::RunSummary sum = rt::run(c, schedule(400, 1.0, 0), d, clock, log);
+  EXPECT_TRUE(sum.completed);
+  const std::size_t ci = col(log, "current_wire_A");
+  const double a = std::exp(-0.01 / 1.0);
+  double s = 0, worst = 0;
+  int full = 0;
+  for (const auto& row : log.rows) {
+    const double I = row[ci];
+    EXPECT_LE(I, 1.0 + 1e-12);
+    full += I > 1.0 - 1e-12;
+    s = a * s + (1 - a) * I * I;
+    worst = std::max(worst, s);
+  }
+  std::printf("[ runtime ] sustained limit 0.5 A: %d ticks at 1 A, largest sustained RMS %.12f A, last current %.12f A\n",
+              full, std::sqrt(worst), log.rows.back()[ci]);
+  EXPECT_LE(worst, 0.25 * (1 + 1e-12));
+  // the unlimited stretch: the first tick k with a s_k + (1 - a) > 0.25, s_k = 1 - a^k
+  const int expected_full = static_cast<int>(std::ceil(std::log(0.75) / std::log(a))) - 1;
+  EXPECT_NEAR(full, expected_full, 1) << "closed form " << expected_full;
+  EXPECT_NEAR(log.rows.back()[ci], 0.5, 1e-9);
+  for (const std::string& e : log.events) std::printf("  %s\n", e.c_str());
+  ASSERT_EQ(log.events.size(), 1u);  // one limited stretch
+  EXPECT_NE(log.events[0].find("kind=sustained_current channel=wire value_A="), std::string::npos) << log.events[0];
+  EXPECT_NE(log.events[0].find("limit_A=0.5 action=warn"), std::string::npos) << log.events[0];
+}
+
 TEST(RuntimeLoop, HeatingRateLimitStopsThePiIntegralFromWindingUp) {
   // the PI asks for far more than the rate allows: the integral must hold while the command is
   // at the rate limit (anti-windup, §3.2.1), so it stays at zero while the error is positive

@@ -337,8 +337,10 @@ TEST(RuntimeSim, ScheduleFilePlanAndPiReferenceAdvice) {
 // same signed schedule, split over the two channels, must give the same currents and motion.
 TEST(RuntimeSim, PerWireAmplifiersWithOneWireHeatedActLikeTheSignedPair) {
   const std::string dir = std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/";
-  md::VirtualRig single(md::load_rig_file(dir + "differential.yaml"));
-  md::VirtualRig per_wire(md::load_rig_file(dir + "differential-per-wire.yaml"));
+  // a heating-rate limit of 20 K/s (the rig files: 60) that the schedule's rises meet
+  md::Rig r1 = md::load_rig_file(dir + "differential.yaml"), r2 = md::load_rig_file(dir + "differential-per-wire.yaml");
+  r1.limits.max_heating_rate_K_per_s = r2.limits.max_heating_rate_K_per_s = 20;
+  md::VirtualRig single(r1), per_wire(r2);
   ASSERT_EQ(per_wire.channels().size(), 2u);
   const rt::RuntimeConfig cfg = rt::runtime_config(per_wire);
   EXPECT_EQ(cfg.channels[0].partner, 1);
@@ -354,7 +356,8 @@ TEST(RuntimeSim, PerWireAmplifiersWithOneWireHeatedActLikeTheSignedPair) {
     const double t = k * 0.05;
     s1.time_s.push_back(t);
     s1.ref[0].push_back(3.6 + 0.8 * std::sin(2 * M_PI * t / 10));
-    s1.current_A[0].push_back(0.45 * std::sin(2 * M_PI * t / 5));
+    // near-square, up to I_max: the heating-rate limit clips the schedule at each rise
+    s1.current_A[0].push_back(std::tanh(3 * std::sin(2 * M_PI * t / 5)));
   }
   smactl::trajectories::Schedule s2 = s1;
   s2.channels = {"wire1", "wire2"};
@@ -377,10 +380,12 @@ TEST(RuntimeSim, PerWireAmplifiersWithOneWireHeatedActLikeTheSignedPair) {
     if (k > 0) switches += (I > 0) != (a.log.rows[k - 1][ip] > 0);
   }
   std::printf("[ per-wire ] signed pair vs per-wire channels: max current difference %.3g A, max q difference "
-              "%.3g mm; PI feedback up to %.3f A^2, %d wire switches\n",
-              worst_current, worst_q, feedback, switches);
+              "%.3g mm; PI feedback up to %.3f A^2, %d wire switches, %zu saturated ticks\n",
+              worst_current, worst_q, feedback, switches, static_cast<std::size_t>(a.summary.saturated_ticks));
   EXPECT_GT(feedback, 0.05) << "the PI must be doing something for the comparison to mean anything";
   EXPECT_GE(switches, 6);
+  EXPECT_GT(a.summary.saturated_ticks, 10u) << "the limits must be met for the comparison to cover them";
+  EXPECT_EQ(a.summary.saturated_ticks, b.summary.saturated_ticks);
   EXPECT_EQ(both, 0) << "the pair's PI never heats both wires when the schedule heats one";
   EXPECT_LT(worst_current, 1e-9);
   EXPECT_LT(worst_q, 1e-9);

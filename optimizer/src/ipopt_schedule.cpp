@@ -1189,7 +1189,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     res.closed_loop_rms_warm_start =
         same_as_warm ? res.closed_loop_rms_desired
                      : closed_loop_rms(with_plan(warm_current, warm_run), rt::PiReference::desired);
-    if (!same_as_warm && warm_violation <= best_violation && res.closed_loop_rms_warm_start < ipopt_closed) {
+    if (o.may_keep_warm_start && !same_as_warm && warm_violation <= best_violation &&
+        res.closed_loop_rms_warm_start < ipopt_closed) {
       res.kept_warm_start = true;
       res.pi_reference = "desired";
       best_current = warm_current;

@@ -35,13 +35,14 @@ const char* to_string(EventKind k) {
     case EventKind::log_overflow: return "log_overflow";
     case EventKind::schedule_clamped: return "schedule_clamped";
     case EventKind::heating_rate: return "heating_rate";
+    case EventKind::sustained_current: return "sustained_current";
   }
   return "?";
 }
 
 namespace {
 
-constexpr int kEventKinds = 13;
+constexpr int kEventKinds = 14;
 
 std::string wire_name(const RuntimeConfig& cfg, int wire) {
   const ChannelConfig& ch = cfg.channels[static_cast<std::size_t>(wire / 2)];
@@ -95,6 +96,10 @@ std::string describe(const Event& e, const RuntimeConfig& cfg) {
       break;
     case EventKind::heating_rate:
       s += " wire=" + wire_name(cfg, e.index) + " value_K_per_s=" + num(e.value) + " limit_K_per_s=" + num(e.limit);
+      break;
+    case EventKind::sustained_current:
+      s += " channel=" + cfg.channels[static_cast<std::size_t>(e.index)].name + " value_A=" + num(e.value) +
+           " limit_A=" + num(e.limit);
       break;
     case EventKind::sensor_range:
     case EventKind::sensor_jump:
@@ -163,6 +168,8 @@ class Runner {
     written_.assign(n_ch_, 0);
     record_.assign(width_, 0);
     theta_.assign(2 * n_ch_, cfg.ambient_C);
+    sustained_A2_.assign(n_ch_, 0.0);
+    sustained_decay_ = std::exp(-cfg.sample_period_s() / cfg.safety.sustained_window_s);
     est_.assign(2 * n_ch_, 0);
     for (std::size_t w = 0; w < 2 * n_ch_; ++w) est_[w] = wire_estimated(cfg, static_cast<int>(w));
     stuck_count_.assign(n_out_, 0);
@@ -209,6 +216,17 @@ class Runner {
     return std::max(0.0, (theta_[w] + r * dt - amb - (theta_[w] - amb) * a) / (th.c_K_per_A2 * (1 - a)));
   }
   /// The estimated heating rate (K/s) of wire w this period with u = I^2.
+  /// The largest u = I^2 of channel c this period that keeps its sustained RMS within the limit.
+  double sustained_room_A2(std::size_t c) const {
+    const double lim = cfg_.safety.max_sustained_current_A;
+    if (!std::isfinite(lim)) return std::numeric_limits<double>::infinity();
+    const double a = sustained_decay_;
+    return std::max(0.0, (lim * lim - a * sustained_A2_[c]) / (1 - a));
+  }
+  /// The sustained RMS (A) channel c reaches this period with u = I^2.
+  double sustained_A(std::size_t c, double u_A2) const {
+    return std::sqrt(std::max(0.0, sustained_decay_ * sustained_A2_[c] + (1 - sustained_decay_) * u_A2));
+  }
   double heating_rate_K_per_s(std::size_t w, double u_A2) const {
     const ChannelConfig& ch = cfg_.channels[w / 2];
     const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
@@ -233,6 +251,13 @@ class Runner {
 
   /// A condition that lasts: an event when it starts (not every tick). Returns its policy
   /// effect: sets hold_ / stopping_.
+  /// A sustained_current event while channel c asks for more (u = I^2) than its sustained room.
+  void sustained_event(std::size_t c, double wanted_A2) {
+    const double lim = cfg_.safety.max_sustained_current_A;
+    const bool limited = std::isfinite(lim) && wanted_A2 > sustained_room_A2(c) * (1 + 1e-9);
+    condition(EventKind::sustained_current, static_cast<int>(c), limited, limited ? sustained_A(c, wanted_A2) : 0.0,
+              lim, Policy::warn);
+  }
   void condition(EventKind kind, int index, bool on, double value, double limit, Policy p) {
     std::uint8_t& a = active_[static_cast<std::size_t>(kind) * stride_ + static_cast<std::size_t>(std::max(index, 0))];
     if (!on) {
@@ -356,7 +381,9 @@ class Runner {
       }
       // this sample's limits: I_max, and the heating rate through the estimate (2.39 under ZOH)
       const double u_abs = ch.max_current_A * ch.max_current_A;
-      double hi = std::min(u_abs, rate_room_A2(2 * c)), lo = ch.is_signed ? -std::min(u_abs, rate_room_A2(2 * c + 1)) : 0.0;
+      const double sus_room = sustained_room_A2(c);
+      double hi = std::min({u_abs, rate_room_A2(2 * c), sus_room});
+      double lo = ch.is_signed ? -std::min({u_abs, rate_room_A2(2 * c + 1), sus_room}) : 0.0;
       double u = 0, wanted = 0;
       if (cfg_.mode == ControllerMode::open_loop) {
         wanted = u_ol_[c];
@@ -371,35 +398,37 @@ class Runner {
         if (p < c) continue;  // done with its partner
         const ChannelConfig& other = cfg_.channels[p];
         u_ol_[p] = cfg_.mode == ControllerMode::pi ? 0.0 : input_from_current(s_.current_A[p][k]);
-        const double hi2 = std::min(other.max_current_A * other.max_current_A, rate_room_A2(2 * p));
-        const double u1_ol = std::clamp(u_ol_[c], 0.0, hi), u2_ol = std::clamp(u_ol_[p], 0.0, hi2);
+        const double hi2 = std::min({other.max_current_A * other.max_current_A, rate_room_A2(2 * p), sustained_room_A2(p)});
+        // the schedule's inputs as they are (not yet clamped), as the signed pair's u_ol + u_fb
+        const double u1_ol = u_ol_[c], u2_ol = u_ol_[p];
         const std::size_t out = static_cast<std::size_t>(ch.output);
         const double pi_ref = s_.pi_follows_plan ? s_.plan_si[out][k] : ref_[out];
         const double fb = pi_[c].update(pi_ref, y_good_[out], 0.0, -(hi2 - u2_ol + u1_ol), hi - u1_ol + u2_ol);
-        double u1 = u1_ol, u2 = u2_ol;
+        double a1 = u1_ol, a2 = u2_ol;  // what each wire is asked for, before its limits
         if (fb >= 0) {
           const double d = std::min(fb, u2_ol);
-          u2 -= d;
-          u1 += fb - d;
+          a2 -= d;
+          a1 += fb - d;
         } else {
           const double d = std::min(-fb, u1_ol);
-          u1 -= d;
-          u2 += -fb - d;
+          a1 -= d;
+          a2 += -fb - d;
         }
-        u1 = std::clamp(u1, 0.0, hi);
-        u2 = std::clamp(u2, 0.0, hi2);
-        saturated |= pi_[c].saturated() || u1_ol != u_ol_[c] || u2_ol != u_ol_[p];
-        const double wanted2 = u_ol_[p] + (u2 - u2_ol);
-        wanted = u_ol_[c] + (u1 - u1_ol);
-        u_fb_[c] = u1 - u_ol_[c];
-        u_fb_[p] = u2 - u_ol_[p];
+        const double u1 = std::clamp(a1, 0.0, hi), u2 = std::clamp(a2, 0.0, hi2);
+        saturated |= pi_[c].saturated() || u1 != a1 || u2 != a2;
+        wanted = a1;
+        const double wanted2 = a2;
+        u_fb_[c] = a1 - u1_ol;
+        u_fb_[p] = a2 - u2_ol;
         for (std::size_t w : {2 * c, 2 * p}) {
-          const double bound = w == 2 * c ? hi : hi2, want = w == 2 * c ? wanted : wanted2;
           const double u_abs_w = w == 2 * c ? u_abs : other.max_current_A * other.max_current_A;
+          const double bound = std::min(u_abs_w, rate_room_A2(w)), want = w == 2 * c ? wanted : wanted2;
           const bool limited = est_[w] && bound < u_abs_w && want > bound * (1 + 1e-9);
           condition(EventKind::heating_rate, static_cast<int>(w), limited,
                     limited ? heating_rate_K_per_s(w, want) : 0.0, sf.max_heating_rate_K_per_s, Policy::warn);
         }
+        sustained_event(c, a1);
+        sustained_event(p, a2);
         cmd_[c] = current_from_input(u1);
         cmd_[p] = current_from_input(u2);
         continue;
@@ -413,12 +442,13 @@ class Runner {
       }
       for (int side = 0; side < (ch.is_signed ? 2 : 1); ++side) {
         const std::size_t w = 2 * c + static_cast<std::size_t>(side);
-        const double bound = side == 0 ? hi : -lo, want = side == 0 ? wanted : -wanted;
+        const double bound = std::min(u_abs, rate_room_A2(w)), want = side == 0 ? wanted : -wanted;
         const bool limited = est_[w] && bound < u_abs && want > bound * (1 + 1e-9);
         const double rate = limited ? heating_rate_K_per_s(w, want) : 0.0;
         condition(EventKind::heating_rate, static_cast<int>(w), limited, rate, sf.max_heating_rate_K_per_s,
                   Policy::warn);
       }
+      sustained_event(c, std::abs(wanted));
       cmd_[c] = current_from_input(u);
     }
     // hard clamp: the last line, whatever came before
@@ -451,6 +481,10 @@ class Runner {
       summary_.max_estimated_temperature_C = std::max(summary_.max_estimated_temperature_C, next);
     }
     if (stopping_) return false;
+    // the sustained filter with the currents written (models::Limits; the NLP's s_k)
+    for (std::size_t c = 0; c < n_ch_; ++c) {
+      sustained_A2_[c] = sustained_decay_ * sustained_A2_[c] + (1 - sustained_decay_) * cmd_[c] * cmd_[c];
+    }
 
     const DaqStatus ws = daq_.write(cmd_, written_);
     condition(EventKind::daq_write_error, 0, ws != DaqStatus::ok, static_cast<int>(ws), 0, sf.daq_error);
@@ -524,6 +558,8 @@ class Runner {
   SpscRing<double> ring_;
   std::vector<double> y_, y_good_, y_last_read_, ref_, diag_, u_ol_, u_fb_, cmd_, cmd_prev_, written_, record_;
   std::vector<double> theta_, decay_, stuck_lo_, stuck_hi_, sq_, mx_;
+  std::vector<double> sustained_A2_;  ///< [channel] the sustained filter's state, A^2
+  double sustained_decay_ = 0;        ///< exp(-dt / sustained_window_s)
   std::vector<std::uint8_t> est_, active_;
   std::vector<int> stuck_count_;
   std::vector<std::size_t> nt_;

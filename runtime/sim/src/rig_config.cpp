@@ -39,6 +39,8 @@ RuntimeConfig runtime_config(const models::Rig& rig, const models::Plant& plant)
   s.temperature = parse_policy(sp.temperature, where + ".temperature");
   s.max_temperature_C = rig.limits.max_temperature_C;
   s.max_heating_rate_K_per_s = rig.limits.max_heating_rate_K_per_s;
+  s.max_sustained_current_A = rig.limits.max_sustained_current_A;
+  s.sustained_window_s = rig.limits.sustained_window_s;
   s.sensor_range = parse_policy(sp.sensor_range, where + ".sensor_range");
   s.sensor_jump = parse_policy(sp.sensor_jump, where + ".sensor_jump");
   s.sensor_stuck = parse_policy(sp.sensor_stuck, where + ".sensor_stuck");

@@ -41,6 +41,9 @@ struct IpoptOptions {
   double max_sustained_current_A = std::numeric_limits<double>::quiet_NaN();
   double sustained_window_s = std::numeric_limits<double>::quiet_NaN();
   double preparation_s = 10.0;
+  /// write the warm start instead of Ipopt's schedule where it tracks better in closed loop on
+  /// the model rig (IpoptResult::kept_warm_start); false: Ipopt's schedule, advice made all the same
+  bool may_keep_warm_start = true;
   bool verbose = false;
 };
 

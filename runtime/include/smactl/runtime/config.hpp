@@ -90,6 +90,11 @@ struct SafetyConfig {
   /// Estimated heating rate limit (limits.max_heating_rate_K_per_s), K/s: like I_max a limit on
   /// every command, never a policy; each limited stretch is a heating_rate event.
   double max_heating_rate_K_per_s = std::numeric_limits<double>::infinity();
+  /// Sustained-current limit (limits.max_sustained_current_A, sustained_window_s): the channel
+  /// current's exponentially weighted RMS s_{k+1} = a s_k + (1 - a) I_k^2, a = exp(-dt/window),
+  /// is held to <= max^2 on every command, like the heating rate (a sustained_current event).
+  double max_sustained_current_A = std::numeric_limits<double>::infinity();
+  double sustained_window_s = 10;
   Policy sensor_range = Policy::stop;    ///< a reading outside [min_si, max_si]
   Policy sensor_stuck = Policy::stop;
   int stuck_ticks = 40;                  ///< identical readings for this many ticks ...

@@ -35,6 +35,7 @@ enum class EventKind : std::uint8_t {
   log_overflow,     ///< the log ring was full in real time: rows lost (counted in the summary)
   schedule_clamped, ///< SchedulePolicy::clamp changed schedule rows (before the first tick)
   heating_rate,     ///< the command was limited to keep the estimated heating rate <= the limit
+  sustained_current,  ///< the command was limited to keep the channel's sustained RMS <= the limit
 };
 const char* to_string(EventKind k);
 
