@@ -28,7 +28,8 @@ rigs=("$@")
 # rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
 # periods, pooled over every output column (both joints, all four beams), times SCALE. A run that
 # a safety policy stopped (the rig files' temperature: stop) is marked "stopped T s (kind)": its
-# RMS is over the last two periods it ran, not comparable with a whole run.
+# RMS is over the last two periods it ran, not comparable with a whole run (with the rig copies'
+# temperature: hold below, none should be).
 rms() {
   awk -F, -v period="$2" -v kind="$3" -v scale="$4" -v fmt="$5" '
     /^# event:.*action=stop/ {split($0, f, " ")
@@ -46,8 +47,7 @@ rms() {
 }
 # row RIG LABEL PERIOD BASE SCALE FORMAT: schedules and simulations of BASE-traj.csv, one table row
 row() {
-  local name=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode rig=$1
-  [ "$name" = differential-per-wire ] && rig=examples/rigs/differential-per-wire.yaml
+  local name=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode rig=$work/rigs/$1.yaml
   "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-inv.csv" >/dev/null
   start=$(date +%s.%N)
   "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
@@ -63,7 +63,7 @@ row() {
   "$smactl" simulate --rig "$rig" --schedule "$b-ipopt.csv" --pi-reference planned -o "$b-ipopt-ol+pi-plan.csv" >/dev/null
   # a study: Ipopt for the rig's true plant (mismatch folded in; only the deterministic ones)
   local oracle="—"
-  case $rig in
+  case $name in
     mass | bias-spring)
       "$smactl" schedule --rig "$rig" --method ipopt --fold-mismatch --trajectory "$b-traj.csv" -o "$b-oracle.csv" >/dev/null
       "$smactl" simulate --rig "$rig" --schedule "$b-oracle.csv" -o "$b-oracle-ol+pi.csv" >/dev/null
@@ -74,6 +74,13 @@ row() {
   echo "| $name | $label | $period | $(rms "$b-inv-pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv-ol+pi.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi.csv" "$period" true "$scale" "$fmt") ($advice) | $(rms "$b-ipopt-ol+pi-plan.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol+pi-ref.csv" "$period" true "$scale" "$fmt") | $(rms "$b-ipopt-ol.csv" "$period" true "$scale" "$fmt") | $(rms "$b-inv.csv" "$period" pred "$scale" "$fmt") | $(rms "$b-ipopt.csv" "$period" pred "$scale" "$fmt") | $oracle | $secs |"
 }
 
+# The rig files with `safety: temperature: hold`: a run whose PI would take a wire's estimate past
+# limits.max_temperature_C is held at the limit instead of stopped (the files' default), so that
+# every run is whole and the rows compare (docs/runtime.md, Safety; docs/ipopt.md).
+mkdir -p "$work/rigs"
+for f in mass bias-spring differential differential-per-wire finger frame; do
+  { cat "examples/rigs/$f.yaml"; printf '\nsafety:\n  temperature: hold\n'; } > "$work/rigs/$f.yaml"
+done
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for rig in "${rigs[@]}"; do
