@@ -398,14 +398,23 @@ TEST(RigValues, PerWireAmplifiersGiveTwoChannels) {
   EXPECT_EQ(single.channel_names(), (std::vector<std::string>{"pair"}));
   const std::string t = with(with(kDifferential, "type: differential\n", "type: differential\namplifier: per-wire\n"),
                              "  pair: {kp_A2_per_m: 3000, ti_s: 3.8}\n",
-                             "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n  wire2: {kp_A2_per_m: 2000, ti_s: 3.0}\n");
+                             "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n");
   const md::Rig r = md::parse_rig(t, "per-wire.yaml");
   EXPECT_EQ(r.amplifier, md::Amplifier::per_wire);
   EXPECT_EQ(r.channel_names(), (std::vector<std::string>{"wire1", "wire2"}));
   EXPECT_EQ(r.channel_count(), 2);
   EXPECT_EQ(r.output_count(), 1);
-  ASSERT_EQ(r.pi.size(), 2u);
-  EXPECT_EQ(r.pi[1].ti_s, 3.0);
+  ASSERT_EQ(r.pi.size(), 2u);  // one PI for the pair: wire2's gains are wire1's
+  EXPECT_EQ(r.pi[1].ti_s, 3.8);
+  EXPECT_EQ(r.pi[1].kp, r.pi[0].kp);
+  const std::string same = with(t, "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n",
+                                "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n  wire2: {kp_A2_per_m: 3000, ti_s: 3.8}\n");
+  EXPECT_NO_THROW(md::parse_rig(same, "per-wire.yaml"));
+  const std::string other = with(t, "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n",
+                                 "  wire1: {kp_A2_per_m: 3000, ti_s: 3.8}\n  wire2: {kp_A2_per_m: 2000, ti_s: 3.0}\n");
+  const std::string e0 = rig_error(other);
+  EXPECT_CONTAINS(e0, pos("broken.yaml", other, "{kp_A2_per_m: 2000"));
+  EXPECT_CONTAINS(e0, "has one PI, with pi.wire1's gains");
   const auto plant = md::make_plant(r, false);
   ASSERT_EQ(plant->channels().size(), 2u);
   EXPECT_FALSE(plant->channels()[0].is_signed);

@@ -33,9 +33,9 @@ sensors:
 pi:
   # smactl tune --method gain-margin (gain margin 2.5, ti = tau, §3.4.2); the thesis calculated
   # 3400 / 4.0 and used 3000 / 3.8 (Table 3.5)
-  # the pair's gains for each wire's split-range PI (heating wire 1 lowers q, wire 2 raises it)
+  # the pair has one PI on the signed input (wire 1 positive), with the single amplifier's
+  # gains; its feedback takes current from the antagonist first (docs/runtime.md)
   wire1: {kp_A2_per_m: 1799, ti_s: 4}
-  wire2: {kp_A2_per_m: 1799, ti_s: 4}
 mismatch:
   seed: 3
   ambient_offset_K: 1.0

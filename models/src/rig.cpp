@@ -349,7 +349,14 @@ void parse_pi(const YAML::Node& root, const Reader& rd, Rig& rig) {
   channels = rig.channel_names();
   const YAML::Node p = rd.section(root, "pi", true);
   rd.known(p, std::set<std::string>(channels.begin(), channels.end()), "pi.");
+  // per-wire amplifiers: the pair has one PI (docs/runtime.md), wire1's; pi.wire2 may be left out
+  // and, if given, must be the same
+  const bool one_pi_for_two = rig.amplifier == Amplifier::per_wire;
   for (const std::string& c : channels) {
+    if (one_pi_for_two && c == "wire2" && !p[c]) {
+      rig.pi.push_back(rig.pi.at(0));
+      continue;
+    }
     const YAML::Node e = rd.section(p, c, true, "pi.");
     const std::string pre = "pi." + c + ".";
     rd.known(e, {kp_key, "ti_s"}, pre);
@@ -357,6 +364,10 @@ void parse_pi(const YAML::Node& root, const Reader& rd, Rig& rig) {
     g.kp = rd.non_negative_or(e, kp_key, pre, -1) * si_factor;
     if (g.kp < 0) throw RigError(where(rd.source(), e) + ": missing key '" + pre + kp_key + "'");
     g.ti_s = rd.positive(e, "ti_s", pre);
+    if (one_pi_for_two && c == "wire2" && (g.kp != rig.pi.at(0).kp || g.ti_s != rig.pi.at(0).ti_s)) {
+      throw RigError(where(rd.source(), e) + ": key 'pi.wire2': a pair with one amplifier per wire has one PI, "
+                     "with pi.wire1's gains; leave pi.wire2 out or give it the same kp and ti_s");
+    }
     rig.pi.push_back(g);
   }
 }
