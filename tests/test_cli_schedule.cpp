@@ -8,6 +8,8 @@
 namespace {
 
 using smactl::cli_test::CliTest;
+using smactl::cli_test::quote;
+using smactl::cli_test::read_text;
 namespace tr = smactl::trajectories;
 
 class CliSchedule : public CliTest {
@@ -81,6 +83,41 @@ TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 90.0);  // examples/rigs/beam.yaml
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
+}
+
+// One amplifier per wire (examples/rigs/differential-per-wire.yaml): the schedule has a current
+// column per wire, both may be heated at one sample, and it runs through simulate and run; tune
+// writes the pair's one PI under pi.wire1.
+TEST_F(CliSchedule, PerWireDifferentialSchedulesRunsAndTunes) {
+  const std::string rig = quote(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/differential-per-wire.yaml");
+  const auto t = smactl("trajectory --rig differential --shape sawtooth --amplitude 1.5 --period 5 --duration 10 -o " +
+                        qpath("t.csv"));
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const auto s = smactl("schedule --rig " + rig + " --method ipopt --preparation-s 0 --trajectory " + qpath("t.csv") +
+                        " -o " + qpath("s.csv") + " --json");
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto j = nlohmann::json::parse(s.out);
+  EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
+  const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
+  ASSERT_EQ(sched.channels, (std::vector<std::string>{"wire1", "wire2"}));
+  for (const auto& ch : sched.current_A) {
+    for (double I : ch) {
+      EXPECT_GE(I, 0.0);
+      EXPECT_LE(I, 1.0);
+    }
+  }
+  const auto sim = smactl("simulate --rig " + rig + " --schedule " + qpath("s.csv") + " -o " + qpath("sim.csv"));
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const auto run = smactl("run --rig " + rig + " --schedule " + qpath("s.csv") + " -o " + qpath("run.csv") + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(nlohmann::json::parse(run.out)["completed"].get<bool>());
+  EXPECT_CONTAINS(read_text(path("run.csv")), "current_wire1_A,current_wire2_A");
+  const auto tune = smactl("tune --rig " + rig);
+  ASSERT_EQ(tune.exit_code, 0) << tune.err;
+  EXPECT_CONTAINS(tune.out, "  wire1: {kp_A2_per_m: 1799, ti_s: 4}");
+  const auto tune_sim = smactl("tune --rig " + rig + " --method simulate --evaluations 2");
+  EXPECT_NE(tune_sim.exit_code, 0);
+  EXPECT_CONTAINS(tune_sim.err, "has one amplifier per wire");
 }
 
 }  // namespace

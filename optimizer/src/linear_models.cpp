@@ -419,7 +419,7 @@ std::vector<LinearChannel> linearised_channels(const models::Rig& rig,
       k_extra_el = k_extra_tr = ch.spring_N_per_m;  // k_e + k_s
       break;
     case RigType::differential:
-      ch.name = "pair";
+      ch.name = rig.channel_names().at(0);  // "pair", or "wire1": the per-wire pair's one PI
       ch.equation = "3.22";
       wires(w.l_ref_m, o.passive_operating_point, ch.passive_elastic, ch.passive_transformation);
       k_extra_el = ch.passive_elastic.k_e_N_per_m;  // k_e,a + k_e,p

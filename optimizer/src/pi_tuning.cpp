@@ -122,6 +122,13 @@ SimulationTuningResult tune_by_simulation(const md::Rig& rig, const SimulationTu
     throw std::invalid_argument("tune by simulation: max_evaluations must be >= 1");
   }
 
+  if (rig.amplifier == md::Amplifier::per_wire) {
+    // its two channels share one PI (the runtime's pair, docs/runtime.md) and the gains of the
+    // single amplifier; the simulation study tunes per channel
+    throw std::invalid_argument("tune by simulation: rig '" + rig.name +
+                                "' has one amplifier per wire, whose pair shares one PI with the single amplifier's "
+                                "gains: tune the rig with 'amplifier: single' and copy its pi.pair to pi.wire1");
+  }
   SimulationTuningResult res;
   res.optimiser = "NLopt LN_COBYLA";
   const std::unique_ptr<md::Plant> plant = md::make_plant(rig, false);
