@@ -41,6 +41,7 @@ add_executable(smactl_runtime_alloc_tests test_runtime_alloc.cpp)
 target_link_libraries(smactl_runtime_alloc_tests PRIVATE smactl::runtime_core smactl::runtime_sim GTest::gtest_main)
 # the replacement operator new/delete are malloc/free underneath: GCC sees new paired with free
 target_compile_options(smactl_runtime_alloc_tests PRIVATE -Wno-mismatched-new-delete)
+target_compile_definitions(smactl_runtime_alloc_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_runtime_alloc_tests DISCOVERY_TIMEOUT 60)
 # `smactl run` / `rig-sim` / `smactl-run` end to end.
 add_executable(smactl_runtime_cli_tests test_cli_run.cpp)

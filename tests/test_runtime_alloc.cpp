@@ -136,4 +136,42 @@ TEST(RuntimeAlloc, NoAllocationInTheLoopOnTheSimulatedMassRig) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
+TEST(RuntimeAlloc, NoAllocationInThePerWirePairWithTheSustainedLimit) {
+  // the per-wire pair's one PI and the sustained-current filter, on the simulated differential
+  // with both wires scheduled at once (5 s at 20 Hz; a 0.3 A sustained limit that binds)
+  smactl::models::Rig rig =
+      smactl::models::load_rig_file(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/differential-per-wire.yaml");
+  rig.limits.max_sustained_current_A = 0.3;
+  rig.limits.sustained_window_s = 1.0;
+  smactl::models::VirtualRig vr(rig);
+  const rt::RuntimeConfig c = rt::runtime_config(vr);
+  ASSERT_EQ(c.channels.size(), 2u);
+  rt::ScheduleData s;
+  s.source = "mem";
+  s.format = "smactl-schedule/1";
+  s.rig = rig.name;
+  s.sample_rate_Hz = 20;
+  s.ref_si.assign(1, {});
+  s.current_A.assign(2, {});
+  for (int k = 0; k < 100; ++k) {
+    s.time_s.push_back(k * 0.05);
+    s.ref_si[0].push_back(3.5e-3);
+    s.current_A[0].push_back(0.5);
+    s.current_A[1].push_back(0.2);
+  }
+  rt::SimDaq d(vr);
+  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  rt::MemoryLogSink log;
+  rt::RunOptions opt;
+  opt.on_loop_enter = start_counting;
+  opt.on_loop_exit = stop_counting;
+  const rt::RunSummary sum = rt::run(c, s, d, clock, log, opt);
+  EXPECT_TRUE(sum.completed);
+  bool sustained = false;  // the sustained limit acted
+  for (const std::string& e : log.events) sustained |= e.find("kind=sustained_current") != std::string::npos;
+  EXPECT_TRUE(sustained);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
 }  // namespace
