@@ -107,31 +107,38 @@ TEST(RuntimeAlloc, NoAllocationAcrossTwentyThousandTicks) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
-TEST(RuntimeAlloc, NoAllocationInTheLoopOnTheSimulatedMassRig) {
-  // the sim backend as well: the virtual rig's sensors, DA and plant step (2 s at 20 Hz)
-  const smactl::models::Rig rig = smactl::models::resolve_rig("mass");
+/// Runs `seconds` of constant currents (one per channel) at the reference `ref_si` on the
+/// simulated rig, counting allocations in the loop; the log comes back in `log`.
+rt::RunSummary run_counting(const smactl::models::Rig& rig, double seconds, double ref_si,
+                            const std::vector<double>& current_A, rt::MemoryLogSink& log) {
   smactl::models::VirtualRig vr(rig);
   const rt::RuntimeConfig c = rt::runtime_config(vr);
+  EXPECT_EQ(c.channels.size(), current_A.size());
   rt::ScheduleData s;
   s.source = "mem";
   s.format = "smactl-schedule/1";
-  s.rig = "mass";
-  s.sample_rate_Hz = 20;
+  s.rig = rig.name;
+  s.sample_rate_Hz = rig.sample_rate_Hz;
   s.ref_si.assign(1, {});
-  s.current_A.assign(1, {});
-  for (int k = 0; k < 40; ++k) {
-    s.time_s.push_back(k * 0.05);
-    s.ref_si[0].push_back(8.0e-3);
-    s.current_A[0].push_back(0.4);
+  s.current_A.assign(current_A.size(), {});
+  for (int k = 0; k * (1.0 / rig.sample_rate_Hz) < seconds - 1e-9; ++k) {
+    s.time_s.push_back(k / rig.sample_rate_Hz);
+    s.ref_si[0].push_back(ref_si);
+    for (std::size_t ch = 0; ch < current_A.size(); ++ch) s.current_A[ch].push_back(current_A[ch]);
   }
   rt::SimDaq d(vr);
-  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
+  EXPECT_EQ(d.open(), rt::DaqStatus::ok);
   rt::SimulatedClock clock;
-  rt::MemoryLogSink log;
   rt::RunOptions opt;
   opt.on_loop_enter = start_counting;
   opt.on_loop_exit = stop_counting;
-  const rt::RunSummary sum = rt::run(c, s, d, clock, log, opt);
+  return rt::run(c, s, d, clock, log, opt);
+}
+
+TEST(RuntimeAlloc, NoAllocationInTheLoopOnTheSimulatedMassRig) {
+  // the sim backend as well: the virtual rig's sensors, DA and plant step (2 s at 20 Hz)
+  rt::MemoryLogSink log;
+  const rt::RunSummary sum = run_counting(smactl::models::resolve_rig("mass"), 2.0, 8.0e-3, {0.4}, log);
   EXPECT_TRUE(sum.completed);
   EXPECT_EQ(g_allocations.load(), 0);
 }
@@ -143,31 +150,10 @@ TEST(RuntimeAlloc, NoAllocationInThePerWirePairWithTheSustainedLimit) {
       smactl::models::load_rig_file(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/differential-per-wire.yaml");
   rig.limits.max_sustained_current_A = 0.3;
   rig.limits.sustained_window_s = 1.0;
-  smactl::models::VirtualRig vr(rig);
-  const rt::RuntimeConfig c = rt::runtime_config(vr);
-  ASSERT_EQ(c.channels.size(), 2u);
-  rt::ScheduleData s;
-  s.source = "mem";
-  s.format = "smactl-schedule/1";
-  s.rig = rig.name;
-  s.sample_rate_Hz = 20;
-  s.ref_si.assign(1, {});
-  s.current_A.assign(2, {});
-  for (int k = 0; k < 100; ++k) {
-    s.time_s.push_back(k * 0.05);
-    s.ref_si[0].push_back(3.5e-3);
-    s.current_A[0].push_back(0.5);
-    s.current_A[1].push_back(0.2);
-  }
-  rt::SimDaq d(vr);
-  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
-  rt::SimulatedClock clock;
   rt::MemoryLogSink log;
-  rt::RunOptions opt;
-  opt.on_loop_enter = start_counting;
-  opt.on_loop_exit = stop_counting;
-  const rt::RunSummary sum = rt::run(c, s, d, clock, log, opt);
+  const rt::RunSummary sum = run_counting(rig, 5.0, 3.5e-3, {0.5, 0.2}, log);
   EXPECT_TRUE(sum.completed);
+  EXPECT_EQ(sum.ticks, 100u);
   bool sustained = false;  // the sustained limit acted
   for (const std::string& e : log.events) sustained |= e.find("kind=sustained_current") != std::string::npos;
   EXPECT_TRUE(sustained);
