@@ -430,6 +430,23 @@ TEST(RigValues, PerWireAmplifiersGiveTwoChannels) {
   const std::string e2 = rig_error(bad);
   EXPECT_CONTAINS(e2, pos("broken.yaml", bad, "dual"));
   EXPECT_CONTAINS(e2, "value 'dual' is not an amplifier set-up");
+  // the finger's two joints: four channels in pairs, each pair with its joint's gains
+  std::ifstream fin(example_rig("finger"));
+  std::stringstream fs_text;
+  fs_text << fin.rdbuf();
+  const std::string f = with(with(with(fs_text.str(), "type: finger\n", "type: finger\namplifier: per-wire\n"),
+                                  "  joint1: {", "  joint1_pos: {"),
+                             "  joint2: {", "  joint2_pos: {");
+  const md::Rig finger = md::parse_rig(f, "finger-per-wire.yaml");
+  EXPECT_EQ(finger.channel_names(), (std::vector<std::string>{"joint1_pos", "joint1_neg", "joint2_pos", "joint2_neg"}));
+  ASSERT_EQ(finger.pi.size(), 4u);
+  EXPECT_EQ(finger.pi[1].kp, finger.pi[0].kp);
+  EXPECT_EQ(finger.pi[3].kp, finger.pi[2].kp);
+  EXPECT_NE(finger.pi[2].kp, finger.pi[0].kp);
+  const auto fp = md::make_plant(finger, false);
+  ASSERT_EQ(fp->channels().size(), 4u);
+  EXPECT_EQ(fp->channels()[3].positive_wires, std::vector<int>{3});
+  EXPECT_EQ(fp->channels()[3].output, 1);
   // a one-wire rig has no pair to drive
   const std::string on_mass = with(kMass, "ambient_C: 22\n", "ambient_C: 22\namplifier: per-wire\n");
   EXPECT_CONTAINS(rig_error(on_mass), "unknown key 'amplifier'");

@@ -391,4 +391,73 @@ TEST(RuntimeSim, PerWireAmplifiersWithOneWireHeatedActLikeTheSignedPair) {
   EXPECT_LT(worst_q, 1e-9);
 }
 
+// The same for the finger's two joints (amplifier: per-wire: channels joint1_pos, joint1_neg,
+// joint2_pos, joint2_neg), each pair with its own PI: the four channels pair up by joint.
+TEST(RuntimeSim, PerWireFingerWithOneWireHeatedPerJointActsLikeTheSignedJoints) {
+  std::ifstream in(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/finger.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  md::Rig r1 = md::parse_rig(text, "finger.yaml");
+  replace("type: finger\n", "type: finger\namplifier: per-wire\n");
+  replace("  joint1: {", "  joint1_pos: {");
+  replace("  joint2: {", "  joint2_pos: {");
+  md::Rig r2 = md::parse_rig(text, "finger-per-wire.yaml");
+  r1.limits.max_heating_rate_K_per_s = r2.limits.max_heating_rate_K_per_s = 20;
+  md::VirtualRig single(r1), per_wire(r2);
+  const rt::RuntimeConfig cfg = rt::runtime_config(per_wire);
+  ASSERT_EQ(cfg.channels.size(), 4u);
+  EXPECT_EQ(cfg.channels[0].partner, 1);
+  EXPECT_EQ(cfg.channels[2].partner, 3);
+  EXPECT_EQ(cfg.channels[2].kp, r1.pi[1].kp);  // joint 2's pair has joint 2's gains
+  smactl::trajectories::Schedule s1;
+  s1.metadata = {{"format", "smactl-schedule/1"}, {"rig", r1.name}, {"sample_rate_Hz", "20"}};
+  s1.ref_columns = {"phi1_rad", "phi2_rad"};
+  s1.channels = {"joint1", "joint2"};
+  s1.ref.assign(2, {});
+  s1.current_A.assign(2, {});
+  const double I_max = r1.limits.max_current_A;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * 0.05;
+    s1.time_s.push_back(t);
+    s1.ref[0].push_back(0.8 + 0.2 * std::sin(2 * M_PI * t / 10));
+    s1.ref[1].push_back(0.8 - 0.2 * std::sin(2 * M_PI * t / 8));
+    s1.current_A[0].push_back(I_max * std::tanh(3 * std::sin(2 * M_PI * t / 5)));
+    s1.current_A[1].push_back(I_max * std::tanh(3 * std::cos(2 * M_PI * t / 4)));
+  }
+  smactl::trajectories::Schedule s2 = s1;
+  s2.channels = {"joint1_pos", "joint1_neg", "joint2_pos", "joint2_neg"};
+  s2.metadata["rig"] = r2.name;
+  s2.current_A.assign(4, std::vector<double>(400, 0.0));
+  for (int j = 0; j < 2; ++j) {
+    for (int k = 0; k < 400; ++k) s2.current_A[2 * j + (s1.current_A[j][k] >= 0 ? 0 : 1)][k] = std::abs(s1.current_A[j][k]);
+  }
+  const rt::ClosedLoopResult a = rt::run_schedule(single, s1, rt::ControllerMode::open_loop_pi);
+  const rt::ClosedLoopResult b = rt::run_schedule(per_wire, s2, rt::ControllerMode::open_loop_pi);
+  ASSERT_EQ(a.log.rows.size(), b.log.rows.size());
+  double worst_current = 0, worst_phi = 0, feedback = 0;
+  for (int j = 0; j < 2; ++j) {
+    const std::string joint = "joint" + std::to_string(j + 1), phi = "true_phi" + std::to_string(j + 1) + "_rad";
+    const std::size_t ip = a.log.column("current_" + joint + "_A"), ipos = b.log.column("current_" + joint + "_pos_A"),
+                      ineg = b.log.column("current_" + joint + "_neg_A"), pa = a.log.column(phi), pb = b.log.column(phi);
+    for (std::size_t k = 0; k < a.log.rows.size(); ++k) {
+      worst_current = std::max(worst_current, std::abs(a.log.rows[k][ip] - (b.log.rows[k][ipos] - b.log.rows[k][ineg])));
+      worst_phi = std::max(worst_phi, std::abs(a.log.rows[k][pa] - b.log.rows[k][pb]));
+      feedback = std::max(feedback, std::abs(a.log.rows[k][a.log.column("u_fb_" + joint + "_A2")]));
+    }
+  }
+  std::printf("[ per-wire ] finger, signed joints vs per-wire channels: max current difference %.3g A, max angle "
+              "difference %.3g rad; PI feedback up to %.3g A^2, %zu saturated ticks\n",
+              worst_current, worst_phi, feedback, static_cast<std::size_t>(a.summary.saturated_ticks));
+  EXPECT_GT(feedback, 1e-3);
+  EXPECT_GT(a.summary.saturated_ticks, 10u);
+  EXPECT_LT(worst_current, 1e-9);
+  EXPECT_LT(worst_phi, 1e-9);
+}
+
 }  // namespace

@@ -356,7 +356,14 @@ class FingerPlant final : public WirePlant {
     rig_ = rig;
     mismatch_ = apply_mismatch;
     outputs_ = {{"phi1", "rad", 1.0}, {"phi2", "rad", 1.0}};
-    channels_ = {{"joint1", true, {0}, {1}, 0, 1.0}, {"joint2", true, {2}, {3}, 1, 1.0}};
+    if (rig.amplifier == Amplifier::per_wire) {  // one amplifier per wire: two unsigned channels a joint
+      channels_ = {{"joint1_pos", false, {0}, {}, 0, 1.0},
+                   {"joint1_neg", false, {1}, {}, 0, -1.0},
+                   {"joint2_pos", false, {2}, {}, 1, 1.0},
+                   {"joint2_neg", false, {3}, {}, 1, -1.0}};
+    } else {
+      channels_ = {{"joint1", true, {0}, {1}, 0, 1.0}, {"joint2", true, {2}, {3}, 1, 1.0}};
+    }
     wire_names_ = {"j1w1", "j1w2", "j2w1", "j2w2"};
     reset();
   }

@@ -50,7 +50,10 @@ std::vector<std::string> Rig::channel_names() const {
     case RigType::differential:
       return amplifier == Amplifier::per_wire ? std::vector<std::string>{"wire1", "wire2"}
                                               : std::vector<std::string>{"pair"};
-    case RigType::finger: return {"joint1", "joint2"};
+    case RigType::finger:
+      return amplifier == Amplifier::per_wire
+                 ? std::vector<std::string>{"joint1_pos", "joint1_neg", "joint2_pos", "joint2_neg"}
+                 : std::vector<std::string>{"joint1", "joint2"};
     case RigType::beam: return {"beam"};
     case RigType::frame: return {"beam1", "beam2", "beam3", "beam4"};
   }
@@ -349,12 +352,15 @@ void parse_pi(const YAML::Node& root, const Reader& rd, Rig& rig) {
   channels = rig.channel_names();
   const YAML::Node p = rd.section(root, "pi", true);
   rd.known(p, std::set<std::string>(channels.begin(), channels.end()), "pi.");
-  // per-wire amplifiers: the pair has one PI (docs/runtime.md), wire1's; pi.wire2 may be left out
-  // and, if given, must be the same
+  // per-wire amplifiers: channels come in pairs (wire1, wire2; joint1_pos, joint1_neg ...), each
+  // pair with one PI (docs/runtime.md), the first's; the second may be left out and, if given,
+  // must be the same
   const bool one_pi_for_two = rig.amplifier == Amplifier::per_wire;
-  for (const std::string& c : channels) {
-    if (one_pi_for_two && c == "wire2" && !p[c]) {
-      rig.pi.push_back(rig.pi.at(0));
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    const std::string& c = channels[i];
+    const bool second = one_pi_for_two && i % 2 == 1;
+    if (second && !p[c]) {
+      rig.pi.push_back(rig.pi.at(i - 1));
       continue;
     }
     const YAML::Node e = rd.section(p, c, true, "pi.");
@@ -364,9 +370,9 @@ void parse_pi(const YAML::Node& root, const Reader& rd, Rig& rig) {
     g.kp = rd.non_negative_or(e, kp_key, pre, -1) * si_factor;
     if (g.kp < 0) throw RigError(where(rd.source(), e) + ": missing key '" + pre + kp_key + "'");
     g.ti_s = rd.positive(e, "ti_s", pre);
-    if (one_pi_for_two && c == "wire2" && (g.kp != rig.pi.at(0).kp || g.ti_s != rig.pi.at(0).ti_s)) {
-      throw RigError(where(rd.source(), e) + ": key 'pi.wire2': a pair with one amplifier per wire has one PI, "
-                     "with pi.wire1's gains; leave pi.wire2 out or give it the same kp and ti_s");
+    if (second && (g.kp != rig.pi.at(i - 1).kp || g.ti_s != rig.pi.at(i - 1).ti_s)) {
+      throw RigError(where(rd.source(), e) + ": key 'pi." + c + "': a pair with one amplifier per wire has one PI, "
+                     "with pi." + channels[i - 1] + "'s gains; leave pi." + c + " out or give it the same kp and ti_s");
     }
     rig.pi.push_back(g);
   }
@@ -658,7 +664,7 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   if (one_dof) keys.insert("mechanics");
   if (rig.type == RigType::bias_spring) keys.insert("spring");
   if (rig.type == RigType::differential || rig.type == RigType::finger || beam) keys.insert("prestrain");
-  if (rig.type == RigType::differential) keys.insert("amplifier");
+  if (rig.type == RigType::differential || rig.type == RigType::finger) keys.insert("amplifier");
   if (rig.type == RigType::finger) keys.insert("finger");
   if (beam) keys.insert("beam");
   if (rig.type == RigType::frame) keys.insert("camera");  // runtime/camera, §5.5.1
@@ -728,8 +734,8 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   if (const YAML::Node a = root["amplifier"]) {  // before pi: and daq:, whose keys are the channels
     if (!a.IsScalar() || (a.Scalar() != "single" && a.Scalar() != "per-wire")) {
       throw RigError(where(source, a) + ": key 'amplifier': value '" + (a.IsScalar() ? a.Scalar() : "?") +
-                     "' is not an amplifier set-up (expected single: one amplifier whose sign picks the "
-                     "wire, channel 'pair'; or per-wire: one per wire, channels 'wire1' and 'wire2')");
+                     "' is not an amplifier set-up (expected single: one amplifier per pair whose sign picks "
+                     "the wire, as in the thesis; or per-wire: one amplifier per wire)");
     }
     rig.amplifier = a.Scalar() == "per-wire" ? Amplifier::per_wire : Amplifier::single;
   }

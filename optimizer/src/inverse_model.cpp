@@ -395,10 +395,14 @@ InverseResult inverse_schedule(const md::Rig& rig, const DesiredMotion& motion,
                           : inverse_wire_rig(one_amplifier, m, o, unused);
   res.preparation_s = prep;
   tr::Schedule& s = res.schedule;
-  if (per_wire) {
-    const std::vector<double> signed_A = s.current_A.at(0);
-    s.current_A.assign(2, std::vector<double>(signed_A.size(), 0.0));
-    for (std::size_t k = 0; k < signed_A.size(); ++k) s.current_A[signed_A[k] >= 0 ? 0 : 1][k] = std::abs(signed_A[k]);
+  if (per_wire) {  // signed channel c -> unsigned channels 2c (its positive wire), 2c + 1
+    const std::vector<std::vector<double>> signed_A = s.current_A;
+    s.current_A.assign(2 * signed_A.size(), std::vector<double>(signed_A.at(0).size(), 0.0));
+    for (std::size_t c = 0; c < signed_A.size(); ++c) {
+      for (std::size_t k = 0; k < signed_A[c].size(); ++k) {
+        s.current_A[2 * c + (signed_A[c][k] >= 0 ? 0 : 1)][k] = std::abs(signed_A[c][k]);
+      }
+    }
     s.channels.clear();
     for (const md::ChannelInfo& c : plant->channels()) s.channels.push_back(c.name);
   }

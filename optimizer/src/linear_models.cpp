@@ -376,7 +376,7 @@ std::vector<LinearChannel> linearised_channels(const models::Rig& rig,
     std::vector<LinearChannel> out;
     for (int j = 0; j < 2; ++j) {
       LinearChannel c;
-      c.name = j == 0 ? "joint1" : "joint2";
+      c.name = rig.channel_names().at(rig.amplifier == models::Amplifier::per_wire ? 2 * j : j);  // the pair's one PI
       c.output_unit = "rad";
       c.kp_key = "kp_A2_per_rad";
       c.equation = "4.11";
