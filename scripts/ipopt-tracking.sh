@@ -9,13 +9,13 @@
 #  - mass, bias-spring, differential, differential-per-wire (examples/rigs/differential-per-wire.yaml:
 #    one amplifier per wire, both wires may be heated at once): sawtooth / sinusoid / block of 1.5 mm at periods 5, 10, 15 s,
 #    four periods; error in mm;
-#  - finger: sinusoids of 0.2 rad on joint 1 and on joint 2 (§4.7.1) and the tip circle 4.12, all
+#  - finger, finger-per-wire (examples/rigs/finger-per-wire.yaml): sinusoids of 0.2 rad on joint 1 and on joint 2 (§4.7.1) and the tip circle 4.12, all
 #    at T = 20 s, three periods; error in degrees, RMS over both joints and all samples;
 #  - frame: saddle with sawtooth and sinusoid curvature of 0.2 1/m (Table 5.10) at 10 s, three
 #    periods; error in 1/m, RMS over all four beams and all samples.
 # Usage:
 #   scripts/ipopt-tracking.sh [rig ...]   (default: mass bias-spring differential differential-per-wire
-#                                          finger frame)
+#                                          finger finger-per-wire frame)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -23,7 +23,7 @@ smactl=${SMACTL:-build/bin/smactl}
 work=out/ipopt-tracking
 mkdir -p "$work"
 rigs=("$@")
-[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger frame)
+[ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger finger-per-wire frame)
 
 # rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
 # periods, pooled over every output column (both joints, all four beams), times SCALE. A run that
@@ -78,7 +78,7 @@ row() {
 # limits.max_temperature_C is held at the limit instead of stopped (the files' default), so that
 # every run is whole and the rows compare (docs/runtime.md, Safety; docs/ipopt.md).
 mkdir -p "$work/rigs"
-for f in mass bias-spring differential differential-per-wire finger frame; do
+for f in mass bias-spring differential differential-per-wire finger finger-per-wire frame; do
   { cat "examples/rigs/$f.yaml"; printf '\nsafety:\n  temperature: hold\n'; } > "$work/rigs/$f.yaml"
 done
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
@@ -95,18 +95,18 @@ for rig in "${rigs[@]}"; do
           row "$rig" "$shape" "$period" "$b" 1 %.3f
         done
       done ;;
-    finger)  # errors in degrees
+    finger | finger-per-wire)  # errors in degrees
       period=20
       for joint in phi1 phi2; do
-        b=$work/finger-$joint-sinusoid-$period
+        b=$work/$rig-$joint-sinusoid-$period
         "$smactl" trajectory --rig finger --shape sinusoid --output-column "${joint}_rad" --amplitude 0.2 \
           --period "$period" --duration $((3 * period)) -o "$b-traj.csv" >/dev/null
-        row finger "$joint sinusoid 0.2 rad" "$period" "$b" 57.29578 %.3f
+        row "$rig" "$joint sinusoid 0.2 rad" "$period" "$b" 57.29578 %.3f
       done
-      b=$work/finger-circle-$period
+      b=$work/$rig-circle-$period
       "$smactl" trajectory --rig finger --shape circle --period "$period" --duration $((3 * period)) \
         -o "$b-traj.csv" >/dev/null
-      row finger "tip circle 4.12" "$period" "$b" 57.29578 %.3f ;;
+      row "$rig" "tip circle 4.12" "$period" "$b" 57.29578 %.3f ;;
     frame)  # errors in 1/m
       period=10
       for wave in saddle-sawtooth saddle-sinusoid; do
@@ -115,6 +115,6 @@ for rig in "${rigs[@]}"; do
           --period "$period" --duration $((3 * period)) -o "$b-traj.csv" >/dev/null
         row frame "${wave%-*} ${wave#*-} 0.2 1/m" "$period" "$b" 1 %.4f
       done ;;
-    *) echo "unknown rig $rig (mass, bias-spring, differential, differential-per-wire, finger, frame)" >&2; exit 2 ;;
+    *) echo "unknown rig $rig (mass, bias-spring, differential, differential-per-wire, finger, finger-per-wire, frame)" >&2; exit 2 ;;
   esac
 done

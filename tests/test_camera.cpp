@@ -43,12 +43,24 @@ cam::CameraGeometry thesis_geometry() {
   return cam::camera_geometry(smactl::models::resolve_rig("frame"));
 }
 
+fs::path scratch_root() { return fs::temp_directory_path() / ("smactl_camera_" + std::to_string(::getpid())); }
+
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("smactl_camera_" + std::to_string(::getpid())) / name;
+  const fs::path d = scratch_root() / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
 }
+
+/// Removes this process's scratch directory when its tests end (ctest runs each test as a process).
+class ScratchCleanup final : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratch_root(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const g_scratch_cleanup = ::testing::AddGlobalTestEnvironment(new ScratchCleanup);
 
 #define EXPECT_CONTAINS(haystack, needle) \
   EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text: " << (haystack)

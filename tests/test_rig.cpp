@@ -323,6 +323,21 @@ TEST(RigBuiltin, ExampleFilesParseAndEqualTheBuiltins) {
   }
 }
 
+TEST(RigBuiltin, EveryExampleRigFileParses) {
+  // the built-ins and the variants beside them (differential-per-wire, finger-per-wire)
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SMACTL_SOURCE_DIR) / "examples" / "rigs")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().string());
+    md::Rig r;
+    ASSERT_NO_THROW(r = md::load_rig_file(e.path().string()));
+    EXPECT_EQ(static_cast<int>(r.pi.size()), r.channel_count());
+    EXPECT_EQ(r.name, e.path().stem().string());
+    ++files;
+  }
+  EXPECT_GE(files, 8);
+}
+
 TEST(RigBuiltin, UnknownNameListsTheBuiltins) {
   try {
     md::resolve_rig("massive");
