@@ -333,6 +333,14 @@ TEST(RuntimeLoop, TemperatureHoldKeepsTheEstimateAtTheLimit) {
   EXPECT_EQ(log.events.size(), 1u);  // one event when the condition starts, not one per tick
 }
 
+/// Runs `s` with `c` on a fresh FakeDaq in simulated time; the log comes back in `log`.
+rt::RunSummary run_on_fake_daq(const rt::RuntimeConfig& c, const rt::ScheduleData& s, rt::MemoryLogSink& log) {
+  FakeDaq d;
+  EXPECT_EQ(d.open(), rt::DaqStatus::ok);
+  rt::SimulatedClock clock;
+  return rt::run(c, s, d, clock, log);
+}
+
 TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
   // 1 A from rest would heat this wire at 250 (1 - a) / dt = 62.4 K/s; with a 20 K/s limit the
   // command is the largest current whose estimate rises 20 K/s * 0.01 s = 0.2 K per tick (2.39
@@ -341,11 +349,8 @@ TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
   c.mode = rt::ControllerMode::open_loop;
   c.safety.max_temperature_C = 300;
   c.safety.max_heating_rate_K_per_s = 20;
-  FakeDaq d;
-  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
-  rt::SimulatedClock clock;
   rt::MemoryLogSink log;
-  const rt::RunSummary sum = rt::run(c, schedule(300, 1.0, 0), d, clock, log);
+  const rt::RunSummary sum = run_on_fake_daq(c, schedule(300, 1.0, 0), log);
   EXPECT_TRUE(sum.completed);
   const std::size_t ce = col(log, "est_temperature_wire_C"), ci = col(log, "current_wire_A");
   ASSERT_EQ(log.rows.size(), 300u);
@@ -359,10 +364,8 @@ TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
   EXPECT_NE(log.events[0].find("kind=heating_rate wire=wire value_K_per_s=62.4"), std::string::npos) << log.events[0];
   // without the limit the same schedule heats at the full rate
   c.safety.max_heating_rate_K_per_s = std::numeric_limits<double>::infinity();
-  FakeDaq d2;
-  ASSERT_EQ(d2.open(), rt::DaqStatus::ok);
   rt::MemoryLogSink log2;
-  rt::run(c, schedule(10, 1.0, 0), d2, clock, log2);
+  run_on_fake_daq(c, schedule(10, 1.0, 0), log2);
   EXPECT_NEAR(log2.rows.front()[ce] - 22, 250 * (1 - std::exp(-0.01 / 4.0)), 1e-9);
   EXPECT_TRUE(log2.events.empty());
 }
@@ -376,11 +379,8 @@ TEST(RuntimeLoop, SustainedCurrentLimitHoldsTheFilterToTheLimitEveryTick) {
   c.safety.max_temperature_C = 300;
   c.safety.max_sustained_current_A = 0.5;
   c.safety.sustained_window_s = 1.0;
-  FakeDaq d;
-  ASSERT_EQ(d.open(), rt::DaqStatus::ok);
-  rt::SimulatedClock clock;
   rt::MemoryLogSink log;
-  const rt::RunSummary sum = rt::run(c, schedule(400, 1.0, 0), d, clock, log);
+  const rt::RunSummary sum = run_on_fake_daq(c, schedule(400, 1.0, 0), log);
   EXPECT_TRUE(sum.completed);
   const std::size_t ci = col(log, "current_wire_A");
   const double a = std::exp(-0.01 / 1.0);

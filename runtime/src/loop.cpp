@@ -215,7 +215,6 @@ class Runner {
     const double a = decay_[w], amb = cfg_.ambient_C, dt = cfg_.sample_period_s();
     return std::max(0.0, (theta_[w] + r * dt - amb - (theta_[w] - amb) * a) / (th.c_K_per_A2 * (1 - a)));
   }
-  /// The estimated heating rate (K/s) of wire w this period with u = I^2.
   /// The largest u = I^2 of channel c this period that keeps its sustained RMS within the limit.
   double sustained_room_A2(std::size_t c) const {
     const double lim = cfg_.safety.max_sustained_current_A;
@@ -227,6 +226,7 @@ class Runner {
   double sustained_A(std::size_t c, double u_A2) const {
     return std::sqrt(std::max(0.0, sustained_decay_ * sustained_A2_[c] + (1 - sustained_decay_) * u_A2));
   }
+  /// The estimated heating rate (K/s) of wire w this period with u = I^2.
   double heating_rate_K_per_s(std::size_t w, double u_A2) const {
     const ChannelConfig& ch = cfg_.channels[w / 2];
     const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
@@ -249,8 +249,13 @@ class Runner {
     push();
   }
 
-  /// A condition that lasts: an event when it starts (not every tick). Returns its policy
-  /// effect: sets hold_ / stopping_.
+  /// A heating_rate event while wire w asks for more (u = I^2) than its rate allows below I_max^2.
+  void heating_rate_event(std::size_t w, double wanted_A2, double u_abs_A2) {
+    const double bound = std::min(u_abs_A2, rate_room_A2(w));
+    const bool limited = est_[w] && bound < u_abs_A2 && wanted_A2 > bound * (1 + 1e-9);
+    condition(EventKind::heating_rate, static_cast<int>(w), limited, limited ? heating_rate_K_per_s(w, wanted_A2) : 0.0,
+              cfg_.safety.max_heating_rate_K_per_s, Policy::warn);
+  }
   /// A sustained_current event while channel c asks for more (u = I^2) than its sustained room.
   void sustained_event(std::size_t c, double wanted_A2) {
     const double lim = cfg_.safety.max_sustained_current_A;
@@ -258,6 +263,8 @@ class Runner {
     condition(EventKind::sustained_current, static_cast<int>(c), limited, limited ? sustained_A(c, wanted_A2) : 0.0,
               lim, Policy::warn);
   }
+  /// A condition that lasts: an event when it starts (not every tick). Returns its policy
+  /// effect: sets hold_ / stopping_.
   void condition(EventKind kind, int index, bool on, double value, double limit, Policy p) {
     std::uint8_t& a = active_[static_cast<std::size_t>(kind) * stride_ + static_cast<std::size_t>(std::max(index, 0))];
     if (!on) {
@@ -416,17 +423,10 @@ class Runner {
         }
         const double u1 = std::clamp(a1, 0.0, hi), u2 = std::clamp(a2, 0.0, hi2);
         saturated |= pi_[c].saturated() || u1 != a1 || u2 != a2;
-        wanted = a1;
-        const double wanted2 = a2;
         u_fb_[c] = a1 - u1_ol;
         u_fb_[p] = a2 - u2_ol;
-        for (std::size_t w : {2 * c, 2 * p}) {
-          const double u_abs_w = w == 2 * c ? u_abs : other.max_current_A * other.max_current_A;
-          const double bound = std::min(u_abs_w, rate_room_A2(w)), want = w == 2 * c ? wanted : wanted2;
-          const bool limited = est_[w] && bound < u_abs_w && want > bound * (1 + 1e-9);
-          condition(EventKind::heating_rate, static_cast<int>(w), limited,
-                    limited ? heating_rate_K_per_s(w, want) : 0.0, sf.max_heating_rate_K_per_s, Policy::warn);
-        }
+        heating_rate_event(2 * c, a1, u_abs);
+        heating_rate_event(2 * p, a2, other.max_current_A * other.max_current_A);
         sustained_event(c, a1);
         sustained_event(p, a2);
         cmd_[c] = current_from_input(u1);
@@ -440,14 +440,8 @@ class Runner {
         wanted = u_ol_[c] + u_fb_[c];
         saturated |= pi_[c].saturated();
       }
-      for (int side = 0; side < (ch.is_signed ? 2 : 1); ++side) {
-        const std::size_t w = 2 * c + static_cast<std::size_t>(side);
-        const double bound = std::min(u_abs, rate_room_A2(w)), want = side == 0 ? wanted : -wanted;
-        const bool limited = est_[w] && bound < u_abs && want > bound * (1 + 1e-9);
-        const double rate = limited ? heating_rate_K_per_s(w, want) : 0.0;
-        condition(EventKind::heating_rate, static_cast<int>(w), limited, rate, sf.max_heating_rate_K_per_s,
-                  Policy::warn);
-      }
+      heating_rate_event(2 * c, wanted, u_abs);
+      if (ch.is_signed) heating_rate_event(2 * c + 1, -wanted, u_abs);
       sustained_event(c, std::abs(wanted));
       cmd_[c] = current_from_input(u);
     }
