@@ -31,6 +31,7 @@ using Ipopt::Number;
 namespace {
 
 constexpr double kInf = 1e19;  // Ipopt's infinity
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();  // "no guess"
 
 bool is_beam(const md::Rig& r) { return r.type == md::RigType::beam || r.type == md::RigType::frame; }
 
@@ -50,12 +51,12 @@ struct BranchForce {
   double f_N = 0, df_de_N = 0, df_dtheta_N_per_K = 0;
 };
 
+/// `at`: the material's coefficients at theta_C (2.26).
 /// `free_wire`: a free wire goes slack instead of pushing; an embedded one carries compression.
-BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, const BranchSpec& b,
+BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::WireGeometry& g, const BranchSpec& b,
                             double e, double theta_C, bool free_wire) {
   BranchForce out;
   if (b.kind == BranchSpec::slack) return out;
-  const md::CoefficientsAt<double> at = md::coefficients_at(mat.coeffs, theta_C);
   md::WireState<double> s;
   s.theta_C = theta_C;
   md::Branch br = md::Branch::elastic;
@@ -69,7 +70,7 @@ BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, 
   }
   const double p = md::strain_stress(at, s.m, s.xi).stress_Pa;
   if (free_wire && p <= 0) return out;  // slack: a wire cannot push
-  const md::Tangent<double> t = md::tangent(mat.coeffs, s, br);
+  const md::Tangent<double> t = md::tangent(at, s, br);
   out.f_N = md::force_from_strain_stress(e, p, g);
   const md::ForceTangent<double> ft = md::force_tangent(t, e, out.f_N, g.a_ref_m2);
   out.df_de_N = ft.F_e_N;
@@ -82,8 +83,9 @@ BranchForce force_on_branch(const md::Material& mat, const md::WireGeometry& g, 
 class OutputModel {
  public:
   virtual ~OutputModel() = default;
-  /// x (SI) and dx/dtheta_w for theta (one per wire of the channel).
-  virtual double equilibrium(int k, const double* theta, double* dx_dtheta) const = 0;
+  /// x (SI) and dx/dtheta_w for theta (one per wire of the channel). Newton starts at `guess`
+  /// (SI), or at the accepted schedule's simulated output where it is NaN.
+  virtual double equilibrium(int k, const double* theta, double* dx_dtheta, double guess) const = 0;
 };
 
 /// Wire rigs: the equilibrium of the wires' forces with the static load (implicit function
@@ -104,7 +106,9 @@ class WireOutput final : public OutputModel {
     return X;
   }
 
-  double equilibrium(int k, const double* theta, double* dx_dtheta) const override {
+  double equilibrium(int k, const double* theta, double* dx_dtheta, double guess) const override {
+    std::array<md::CoefficientsAt<double>, 2> at;  // theta is fixed through the Newton iteration
+    for (std::size_t w = 0; w < wires.size(); ++w) at[w] = md::coefficients_at(wires[w].material->coeffs, theta[w]);
     const auto R = [&](double x, double* dR_dx, double* dR_dth) {
       double r = 0, d = 0;
       const std::array<double, 2> X = full_x(k, x);
@@ -114,7 +118,7 @@ class WireOutput final : public OutputModel {
         const double l = wi.length0_m + wi.gain_m[0] * X[0] + wi.gain_m[1] * X[1];
         const double e = md::strain_from_length(l, wi.geometry);
         const double de_dx = l / (wi.geometry.l_ref_m * wi.geometry.l_ref_m) * G;
-        const BranchForce bf = force_on_branch(*wi.material, wi.geometry, branch[w][k], e, theta[w], true);
+        const BranchForce bf = force_on_branch(at[w], wi.geometry, branch[w][k], e, theta[w], true);
         r -= G * bf.f_N;
         d -= G * bf.df_de_N * de_dx;
         if (dR_dth) dR_dth[w] = -G * bf.df_dtheta_N_per_K;
@@ -129,7 +133,7 @@ class WireOutput final : public OutputModel {
     };
     // Newton to machine precision: the objective must be smooth to rounding, or Ipopt's line
     // search stalls on the noise of a loosely converged equilibrium (docs/ipopt.md, Speed)
-    double x = x_guess[k];
+    double x = std::isnan(guess) ? x_guess[k] : guess;
     double d = 0;
     double r = R(x, &d, nullptr);
     const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
@@ -159,15 +163,17 @@ class BeamOutput final : public OutputModel {
   std::vector<std::vector<BranchSpec>> branch;  ///< [top, bottom][k]
   std::vector<double> x_guess;
 
-  double equilibrium(int k, const double* theta, double* dpsi_dtheta) const override {
+  double equilibrium(int k, const double* theta, double* dpsi_dtheta, double guess) const override {
     const double s0 = std::sqrt(1.0 + 2.0 * prestrain);
+    std::array<md::CoefficientsAt<double>, 2> at;
+    for (int w = 0; w < 2; ++w) at[w] = md::coefficients_at(material->coeffs, theta[w]);
     const auto R = [&](double psi, double* dR_dpsi, double* dR_dth) {
       double r = bending_stiffness_N_m2 * psi, d = bending_stiffness_N_m2;
       for (int w = 0; w < 2; ++w) {
         const double off = w == 0 ? -offset_m : offset_m;  // top above the neutral axis
         const double e = md::embedded_wire_strain(prestrain, off, psi);
         const double de = s0 * s0 * (1.0 + off * psi) * off;  // d e / d psi (2.19)
-        const BranchForce bf = force_on_branch(*material, geometry, branch[w][k], e, theta[w], false);
+        const BranchForce bf = force_on_branch(at[w], geometry, branch[w][k], e, theta[w], false);
         const double sg = w == 0 ? -2.0 * offset_m : 2.0 * offset_m;
         r += sg * bf.f_N;
         d += sg * bf.df_de_N * de;
@@ -176,7 +182,7 @@ class BeamOutput final : public OutputModel {
       if (dR_dpsi) *dR_dpsi = d;
       return r;
     };
-    double psi = x_guess[k];
+    double psi = std::isnan(guess) ? x_guess[k] : guess;
     double d = 0;
     double r = R(psi, &d, nullptr);
     for (int it = 0; it < 60 && r != 0; ++it) {  // to machine precision, as for the wires
@@ -253,6 +259,10 @@ class ChannelNlp : public Ipopt::TNLP {
   ChannelNlp(const ChannelProblem& p, const std::vector<std::vector<double>>& u0, const WarmStart* warm)
       : p_(p), u0_(u0), warm_(warm) {
     M_ = p.thermal.states();
+    states_are_temperatures_ = M_ == p.W;
+    for (int i = 0; i < M_ && states_are_temperatures_; ++i) {
+      for (int w = 0; w < p.W; ++w) states_are_temperatures_ &= p.thermal.C[i][w] == (i == w ? 1.0 : 0.0);
+    }
     x_.assign(p.N, 0.0);
     dx_.assign(p.W, std::vector<double>(p.N, 0.0));
   }
@@ -263,23 +273,32 @@ class ChannelNlp : public Ipopt::TNLP {
 
   int u_index(int w, int k) const { return w * (p_.N - 1) + k; }
   int z_index(int i, int k) const { return p_.W * (p_.N - 1) + i * p_.N + k; }
-  int th_index(int w, int k) const { return p_.W * (p_.N - 1) + M_ * p_.N + w * p_.N + k; }
-  int s_index(int k) const { return p_.W * (p_.N - 1) + (M_ + p_.W) * p_.N + k; }
-  int n_vars() const { return p_.W * (p_.N - 1) + (M_ + p_.W) * p_.N + (p_.sustained() ? p_.N : 0); }
+  // free wires (one state per wire, C = 1): the states are the temperatures less their offsets,
+  // so there are no separate theta variables or output rows (a third smaller KKT system)
+  int theta_vars() const { return states_are_temperatures_ ? 0 : p_.W; }
+  int th_index(int w, int k) const {
+    return states_are_temperatures_ ? z_index(w, k) : p_.W * (p_.N - 1) + M_ * p_.N + w * p_.N + k;
+  }
+  /// theta_{w,k} (deg C) at the point x
+  double theta(const Number* x, int w, int k) const {
+    return x[th_index(w, k)] + (states_are_temperatures_ ? p_.offset[w][k] : 0.0);
+  }
+  int s_index(int k) const { return p_.W * (p_.N - 1) + (M_ + theta_vars()) * p_.N + k; }
+  int n_vars() const { return p_.W * (p_.N - 1) + (M_ + theta_vars()) * p_.N + (p_.sustained() ? p_.N : 0); }
   // constraint rows
   int rec_row(int i, int k) const { return i * (p_.N - 1) + k; }
   int out_row(int w, int k) const { return M_ * (p_.N - 1) + w * p_.N + k; }
-  int rate_row(int w, int k) const { return M_ * (p_.N - 1) + p_.W * p_.N + w * (p_.N - 1) + k; }
-  int sus_row(int k) const { return M_ * (p_.N - 1) + p_.W * p_.N + p_.W * (p_.N - 1) + k; }
+  int rate_row(int w, int k) const { return M_ * (p_.N - 1) + theta_vars() * p_.N + w * (p_.N - 1) + k; }
+  int sus_row(int k) const { return M_ * (p_.N - 1) + theta_vars() * p_.N + p_.W * (p_.N - 1) + k; }
   int n_rows() const {
-    return M_ * (p_.N - 1) + p_.W * p_.N + p_.W * (p_.N - 1) + (p_.sustained() ? p_.N - 1 : 0);
+    return M_ * (p_.N - 1) + theta_vars() * p_.N + p_.W * (p_.N - 1) + (p_.sustained() ? p_.N - 1 : 0);
   }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     const int N = p_.N, W = p_.W;
     n = n_vars();
     m = n_rows();
-    nnz_jac = M_ * (N - 1) * (2 + W) + W * N * (1 + M_) + W * (N - 1) * 2 +
+    nnz_jac = M_ * (N - 1) * (2 + W) + theta_vars() * N * (1 + M_) + W * (N - 1) * 2 +
               (p_.sustained() ? (N - 1) * (2 + W) : 0);
     // Hessian: theta blocks (lower triangle of W x W per k >= 1) + u smoothness (diag + sub)
     nnz_h = (N - 1) * (W * (W + 1) / 2) + W * ((N - 1) + (N - 2));
@@ -294,10 +313,6 @@ class ChannelNlp : public Ipopt::TNLP {
         xl[u_index(w, k)] = 0.0;
         xu[u_index(w, k)] = p_.allowed[w][k] ? p_.u_max : 0.0;
       }
-      for (int k = 0; k < N; ++k) {
-        xl[th_index(w, k)] = -kInf;
-        xu[th_index(w, k)] = k == 0 ? kInf : p_.theta_max;  // theta_0 is where the rig is
-      }
     }
     for (int i = 0; i < M_; ++i) {
       for (int k = 0; k < N; ++k) {
@@ -307,10 +322,20 @@ class ChannelNlp : public Ipopt::TNLP {
       for (int k = 0; k < N - 1; ++k) gl[rec_row(i, k)] = gu[rec_row(i, k)] = 0.0;
     }
     for (int w = 0; w < p_.W; ++w) {
-      for (int k = 0; k < N; ++k) gl[out_row(w, k)] = gu[out_row(w, k)] = p_.offset[w][k];
+      // theta_0 is where the rig is; theta = z + offset where the states are the temperatures
+      const std::vector<double>& off = p_.offset[w];
+      const auto shift = [&](int k) { return states_are_temperatures_ ? off[k] : 0.0; };
+      for (int k = 1; k < N; ++k) xu[th_index(w, k)] = p_.theta_max - shift(k);
+      if (!states_are_temperatures_) {
+        for (int k = 0; k < N; ++k) {
+          xl[th_index(w, k)] = -kInf;
+          if (k == 0) xu[th_index(w, k)] = kInf;
+          gl[out_row(w, k)] = gu[out_row(w, k)] = off[k];
+        }
+      }
       for (int k = 0; k < N - 1; ++k) {
         gl[rate_row(w, k)] = -kInf;
-        gu[rate_row(w, k)] = p_.rate_max * p_.dt;
+        gu[rate_row(w, k)] = p_.rate_max * p_.dt - (shift(k + 1) - shift(k));
       }
     }
     if (p_.sustained()) {
@@ -349,7 +374,7 @@ class ChannelNlp : public Ipopt::TNLP {
     std::vector<double> z = p_.thermal.z0;
     double s = 0;
     for (int k = 0; k < N; ++k) {
-      for (int w = 0; w < p_.W; ++w) {
+      for (int w = 0; w < p_.W && !states_are_temperatures_; ++w) {
         double th = p_.offset[w][k];
         for (int i = 0; i < M_; ++i) th += p_.thermal.C[i][w] * z[i];
         x[th_index(w, k)] = th;
@@ -374,8 +399,8 @@ class ChannelNlp : public Ipopt::TNLP {
     stale_ = false;
     std::array<double, 2> th{0, 0}, d{0, 0};
     for (int k = 0; k < p_.N; ++k) {
-      for (int w = 0; w < p_.W; ++w) th[w] = x[th_index(w, k)];
-      x_[k] = p_.output->equilibrium(k, th.data(), d.data());
+      for (int w = 0; w < p_.W; ++w) th[w] = theta(x, w, k);
+      x_[k] = p_.output->equilibrium(k, th.data(), d.data(), kNaN);
       for (int w = 0; w < p_.W; ++w) dx_[w][k] = d[w];
     }
   }
@@ -430,7 +455,7 @@ class ChannelNlp : public Ipopt::TNLP {
       }
     }
     for (int w = 0; w < p_.W; ++w) {
-      for (int k = 0; k < N; ++k) {
+      for (int k = 0; k < N && !states_are_temperatures_; ++k) {
         double v = x[th_index(w, k)];
         for (int i = 0; i < M_; ++i) v -= T.C[i][w] * x[z_index(i, k)];
         g[out_row(w, k)] = v;
@@ -470,7 +495,7 @@ class ChannelNlp : public Ipopt::TNLP {
       }
     }
     for (int w = 0; w < p_.W; ++w) {
-      for (int k = 0; k < N; ++k) {
+      for (int k = 0; k < N && !states_are_temperatures_; ++k) {
         put(out_row(w, k), th_index(w, k), 1.0);
         for (int i = 0; i < M_; ++i) put(out_row(w, k), z_index(i, k), -T.C[i][w]);
       }
@@ -502,13 +527,14 @@ class ChannelNlp : public Ipopt::TNLP {
       std::array<std::array<double, 2>, 2> d2{};
       if (values && p_.exact_hessian) {
         std::array<double, 2> th{0, 0}, dp{0, 0}, dm{0, 0};
-        for (int w = 0; w < p_.W; ++w) th[w] = x[th_index(w, k)];
+        for (int w = 0; w < p_.W; ++w) th[w] = theta(x, w, k);
         for (int b = 0; b < p_.W; ++b) {
           const double h = 1e-3;  // K
+          // Newton from the first-order prediction around the converged x_k: the same root, sooner
           th[b] += h;
-          p_.output->equilibrium(k, th.data(), dp.data());
+          p_.output->equilibrium(k, th.data(), dp.data(), x_[k] + dx_[b][k] * h);
           th[b] -= 2 * h;
-          p_.output->equilibrium(k, th.data(), dm.data());
+          p_.output->equilibrium(k, th.data(), dm.data(), x_[k] - dx_[b][k] * h);
           th[b] += h;
           for (int a = 0; a < p_.W; ++a) d2[a][b] = (dp[a] - dm[a]) / (2 * h);
         }
@@ -586,6 +612,7 @@ class ChannelNlp : public Ipopt::TNLP {
   std::vector<std::vector<double>> u0_;
   const WarmStart* warm_ = nullptr;
   int M_ = 1;
+  bool states_are_temperatures_ = false;
   bool stale_ = true;
   std::vector<double> x_;
   std::vector<std::vector<double>> dx_;

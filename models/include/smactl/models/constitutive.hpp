@@ -535,9 +535,9 @@ struct Partials {
   T p_m, p_xi, p_theta;  // Pa, Pa, Pa/K
 };
 
-template <class T, class C>
-Partials<T> partials(const BilinearCoefficients<C>& c, const WireState<T>& s) {
-  const CoefficientsAt<T> at = coefficients_at(c, s.theta_C);
+/// The partials at s with the coefficients already evaluated at s.theta_C.
+template <class T>
+Partials<T> partials(const CoefficientsAt<T>& at, const WireState<T>& s) {
   Partials<T> d;
   d.e_m = at.e[2] + at.e[3] * s.xi;
   d.e_xi = at.e[1] + at.e[3] * s.m;
@@ -550,6 +550,11 @@ Partials<T> partials(const BilinearCoefficients<C>& c, const WireState<T>& s) {
   return d;
 }
 
+template <class T, class C>
+Partials<T> partials(const BilinearCoefficients<C>& c, const WireState<T>& s) {
+  return partials(coefficients_at(c, s.theta_C), s);
+}
+
 /// p_dot = pi_e e_dot + pi_theta theta_dot (2.35).
 template <class T>
 struct Tangent {
@@ -558,13 +563,18 @@ struct Tangent {
 };
 
 /// pi_e, pi_theta on a branch: elastic (m fixed) 2.31, transformation (xi fixed) 2.34.
-template <class T, class C>
-Tangent<T> tangent(const BilinearCoefficients<C>& c, const WireState<T>& s, Branch b) {
-  const Partials<T> d = partials(c, s);
+template <class T>
+Tangent<T> tangent(const CoefficientsAt<T>& at, const WireState<T>& s, Branch b) {
+  const Partials<T> d = partials(at, s);
   if (b == Branch::elastic) {
     return {d.p_xi / d.e_xi, d.p_theta - d.e_theta / d.e_xi * d.p_xi};  // 2.31
   }
   return {d.p_m / d.e_m, d.p_theta - d.e_theta / d.e_m * d.p_m};  // 2.34
+}
+
+template <class T, class C>
+Tangent<T> tangent(const BilinearCoefficients<C>& c, const WireState<T>& s, Branch b) {
+  return tangent(coefficients_at(c, s.theta_C), s, b);
 }
 
 /// FEM momentary modulus C = dp/de: 5.31 (elastic) and 5.32 (AM/MA transformation), Pa.
