@@ -120,6 +120,7 @@ WireReport FreeWire::report() const {
 
 WirePlant::WirePlant(int dof, double internal_step_s) : dof_(dof), internal_step_s_(internal_step_s) {
   assert(dof == 1 || dof == 2);
+  wire_driven_ = true;
 }
 
 void WirePlant::wire_lengths(const std::array<double, 2>& x, std::vector<double>& l) const {
@@ -667,26 +668,22 @@ std::unique_ptr<Plant> make_plant(const Rig& rig, bool apply_mismatch) {
   throw RigError("unknown rig type");
 }
 
+namespace {
+// a flag, not dynamic_cast: static_load is called in the Ipopt NLP's innermost loop
+const WirePlant& wire_plant(const Plant& plant, const char* what) {
+  if (!plant.is_wire_driven()) throw std::invalid_argument(std::string(what) + ": only for wire-driven rigs (not the beam)");
+  return static_cast<const WirePlant&>(plant);
+}
+}  // namespace
+
 double restoring_stiffness(const Plant& plant, int dof, double dq_sign, double step) {
-  const auto* wp = dynamic_cast<const WirePlant*>(&plant);
-  if (!wp) throw std::invalid_argument("restoring_stiffness: only for wire-driven rigs");
-  return wp->restoring_stiffness(dof, dq_sign, step);
+  return wire_plant(plant, "restoring_stiffness").restoring_stiffness(dof, dq_sign, step);
 }
 
 double generalized_inertia(const Plant& plant, int dof) {
-  const auto* wp = dynamic_cast<const WirePlant*>(&plant);
-  if (!wp) throw std::invalid_argument("generalized_inertia: only for wire-driven rigs");
-  const std::array<double, 3> M = wp->inertia_now();
+  const std::array<double, 3> M = wire_plant(plant, "generalized_inertia").inertia_now();
   return dof == 0 ? M[0] : M[2];
 }
-
-namespace {
-const WirePlant& wire_plant(const Plant& plant, const char* what) {
-  const auto* wp = dynamic_cast<const WirePlant*>(&plant);
-  if (!wp) throw std::invalid_argument(std::string(what) + ": only for wire-driven rigs (not the beam)");
-  return *wp;
-}
-}  // namespace
 
 std::vector<FreeWireInfo> free_wires(const Plant& plant) {
   return wire_plant(plant, "free_wires").wire_info();

@@ -142,8 +142,14 @@ class WireOutput final : public OutputModel {
       // is what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
       if (d == 0 || !std::isfinite(d)) break;
       const double step = std::clamp(-r / d, -cap, cap);
+      double d_new = 0;
+      const double r_new = R(x + step, &d_new, nullptr);
+      // at the rounding floor the residual stops falling: x is the root to machine precision
+      // (without this stop two thirds of the solves ran all 60 iterations, dithering by ulps)
+      if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(x), 1e-3)) break;
       x += step;
-      r = R(x, &d, nullptr);
+      r = r_new;
+      d = d_new;
       if (std::abs(step) < 1e-15 * std::max(std::abs(x), 1e-3)) break;
     }
     std::array<double, 2> dR_dth{0, 0};
@@ -188,8 +194,12 @@ class BeamOutput final : public OutputModel {
     for (int it = 0; it < 60 && r != 0; ++it) {  // to machine precision, as for the wires
       if (!(d > 0)) break;  // not restoring: leave it to the outer re-simulation
       const double step = std::clamp(-r / d, -5.0, 5.0);  // 1/m
+      double d_new = 0;
+      const double r_new = R(psi + step, &d_new, nullptr);
+      if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(psi), 1e-2)) break;
       psi += step;
-      r = R(psi, &d, nullptr);
+      r = r_new;
+      d = d_new;
       if (std::abs(step) < 1e-15 * std::max(std::abs(psi), 1e-2)) break;
     }
     std::array<double, 2> dR_dth{0, 0};

@@ -58,8 +58,11 @@ class Plant {
   virtual void outputs_si(std::span<double> y) const = 0;
   virtual void wire_reports(std::span<WireReport> out) const = 0;
   double time_s() const { return time_s_; }
+  /// Free wires driving degrees of freedom (mass .. finger), not the beam.
+  bool is_wire_driven() const { return wire_driven_; }
 
  protected:
+  bool wire_driven_ = false;
   std::vector<ChannelInfo> channels_;
   std::vector<OutputInfo> outputs_;
   std::vector<std::string> wire_names_;
