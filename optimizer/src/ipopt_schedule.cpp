@@ -753,7 +753,7 @@ BeamThermalModes beam_thermal_modes(const md::Rig& rig, double dt) {
   // shifts s from DC to a tenth of the FEM step's rate (time constants ~1000 s .. 10 h).
   std::vector<Eigen::VectorXd> basis;
   const Eigen::VectorXd Cw[2] = {Cm * *out[0], Cm * *out[1]};
-  for (double s : {0.0, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0, 10.0, 0.1 / h}) {
+  for (double s : {0.0, 3e-3, 3e-2, 0.3, 3.0, 0.1 / h}) {
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(Lm + s * Cm);
     if (solver.info() != Eigen::Success) throw std::runtime_error("beam_thermal_modes: factorisation failed");
     for (int side = 0; side < 2; ++side) {
@@ -876,6 +876,30 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     }
     run = run_model(rig, current);
   }
+  // Every rig: scale a channel whose sustained current breaks its limit down as a whole, so that
+  // its filter peaks at the limit. Lower currents only cool, so the rate and temperature limits
+  // still hold. The open loop's timing stays: clipping sample by sample as the runtime does
+  // spreads the heat evenly and never reaches the transformation (beam under 0.3 A: 0.246 1/m
+  // RMS, no better than no current, against 0.181 scaled). Without either the first solve had to
+  // leave the open loop far behind to become feasible (frame saddle under 0.3 A: 1.85 1/m RMS).
+  if (lim.sustained_A < kInf) {
+    const double a = std::exp(-dt / lim.window_s);
+    const double cap = lim.sustained_A * lim.sustained_A * (1 - 1e-5);  // the NLP's margin
+    bool clipped = false;
+    for (std::vector<double>& ch : current) {
+      double s = 0, peak = 0;
+      for (double& I : ch) {
+        s = a * s + (1 - a) * I * I;
+        peak = std::max(peak, s);
+      }
+      if (peak > cap) {
+        const double f = std::sqrt(cap / peak);
+        for (double& I : ch) I *= f;
+        clipped = true;
+      }
+    }
+    if (clipped) run = run_model(rig, current);
+  }
   double best_rms = res.inverse_rms, best_max = res.predicted_max_abs;
   score(sched, run, res.preparation_s, best_rms, best_max);
   double best_violation = violation(run, current, dt, lim);
@@ -909,6 +933,10 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // the limits are judged exactly afterwards (violation()): keep the linear constraints tight
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
   app->Options()->SetNumericValue("acceptable_constr_viol_tol", 1e-9);
+  // AMD: MUMPS's automatic choice (AMF here) gives the beam's modal NLP fronts 2.4x as costly
+  // (beam under an active sustained limit, 24 modes: 12.2 s CPU, AMD 5.0 s, METIS 5.9 s, same
+  // schedule); the free-wire NLPs do not mind (mass 800 samples within the noise)
+  app->Options()->SetIntegerValue("mumps_pivot_order", 0);
   app->Options()->SetStringValue("jac_c_constant", "yes");
   app->Options()->SetStringValue("jac_d_constant", "yes");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("ipopt: initialisation failed");
