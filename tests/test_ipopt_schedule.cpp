@@ -2,6 +2,7 @@
 // infeasible request reported, and never worse than the thesis open loop it starts from.
 #include <smactl/models/beam_thermal.hpp>
 #include <smactl/models/plant.hpp>
+#include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
 
 #include <gtest/gtest.h>
@@ -254,6 +255,41 @@ void expect_limits(const md::Rig& r, const IpoptResult& res, double sustained_A,
   EXPECT_LE(res.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
   EXPECT_LE(res.max_sustained_current_A, sustained_A * (1 + 1e-6));
+}
+
+TEST(IpoptSchedule, AWarmStartThatBreaksTheSustainedLimitIsScaledToItAsAWhole) {
+  // the thesis open loop does not know the sustained-current limit: the warm start is the open
+  // loop scaled by one factor so that its filter peaks at the limit (docs/ipopt.md, warm start)
+  const md::Rig r = model("mass");
+  const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
+  const double dt = 1.0 / r.sample_rate_Hz, window_s = 5.0;
+  InverseOptions io;
+  io.preparation_s = 0;
+  const std::vector<double> thesis = inverse_schedule(r, m, io).schedule.current_A[0];
+  const double thesis_sustained_A = sustained_current_A(thesis, dt, window_s);
+  IpoptOptions o;
+  o.max_outer_iterations = 0;  // the warm start is what is written
+  o.preparation_s = 0;
+  o.max_heating_rate_K_per_s = 1e4;  // no clipping to the rate: the scaling alone
+  o.max_sustained_current_A = 0.8 * thesis_sustained_A;
+  o.sustained_window_s = window_s;
+  const IpoptResult res = ipopt_schedule(r, m, o);
+  const std::vector<double>& warm = res.schedule.current_A[0];
+  ASSERT_EQ(warm.size(), thesis.size());
+  const double f = std::sqrt(1 - 1e-5) * 0.8;  // the NLP's margin on I_sus^2
+  double worst = 0;
+  int heated = 0;
+  for (std::size_t k = 0; k < thesis.size(); ++k) {
+    worst = std::max(worst, std::abs(warm[k] - f * thesis[k]));
+    if (thesis[k] > 0) ++heated;
+  }
+  std::printf("[ ipopt ] mass, sinusoid 10 s: thesis open loop sustained %.4f A, limit %.4f A; warm "
+              "start sustained %.6f A, max |I - f I_thesis| %.3g A over %d heated samples\n",
+              thesis_sustained_A, o.max_sustained_current_A, res.max_sustained_current_A, worst, heated);
+  EXPECT_GT(heated, 100);
+  EXPECT_LT(worst, 1e-12);
+  expect_limits(r, res, o.max_sustained_current_A, window_s);
+  EXPECT_NEAR(res.max_sustained_current_A, o.max_sustained_current_A, 1e-5 * o.max_sustained_current_A);
 }
 
 TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {

@@ -260,10 +260,11 @@ struct WarmStart {
   std::vector<double> x, z_L, z_U, lambda;
 };
 
-/// The channel's NLP. Variables: u[w][0..N-2] (A^2), z[i][0..N-1], theta[w][0..N-1] (C), and
-/// with a sustained-current limit s[0..N-1] (A^2). Constraints: the thermal recursion, the
-/// temperature outputs, the heating rate, the sustained-current filter. All linear: the
-/// nonlinearity is in the objective only, through x_k(theta_k).
+/// The channel's NLP. Variables: u[w][0..N-2] (A^2), z[i][0..N-1], theta[w][0..N-1] (C; not for
+/// free wires, whose states are their temperatures less the offsets), and with a sustained-current
+/// limit s[0..N-1] (A^2). Constraints: the thermal recursion, the temperature outputs (not for free
+/// wires), the heating rate, the sustained-current filter. All linear: the nonlinearity is in the
+/// objective only, through x_k(theta_k).
 class ChannelNlp : public Ipopt::TNLP {
  public:
   ChannelNlp(const ChannelProblem& p, const std::vector<std::vector<double>>& u0, const WarmStart* warm)
