@@ -257,6 +257,41 @@ void expect_limits(const md::Rig& r, const IpoptResult& res, double sustained_A,
   EXPECT_LE(res.max_sustained_current_A, sustained_A * (1 + 1e-6));
 }
 
+TEST(IpoptSchedule, IpoptsOwnDerivativeCheckerFindsNoErrors) {
+  // issue 5: Ipopt's derivative_test at the warm start, first and second order, on every kind of
+  // NLP: one free wire (mass), a signed pair (differential), a pair of free wires both heated
+  // (per wire), the beam's thermal modes. Short horizons without a preparation segment: the
+  // checker of Ipopt 3.11 scans its matrices once per variable (quadratic in the horizon)
+  md::Rig per_wire = md::load_rig_file(std::string(SMACTL_SOURCE_DIR) + "/examples/rigs/differential-per-wire.yaml");
+  per_wire.mismatch = md::Mismatch{};
+  const md::Rig mass = model("mass"), diff = model("differential"), beam = beam_model("beam");
+  struct Case {
+    const char* name;
+    const md::Rig* rig;
+    DesiredMotion motion;
+  };
+  const Case cases[] = {{"mass", &mass, sine(mass, 6e-3, 1.5e-3, 4, 4)},
+                        {"differential", &diff, sine(diff, 3.5e-3, 1.5e-3, 4, 2)},
+                        {"differential per wire", &per_wire, sine(per_wire, 3.5e-3, 1.5e-3, 4, 2)},
+                        // an active sustained limit, so that the beam's NLP is built and solved
+                        {"beam", &beam, curvature_sine(beam, 1, 0.35, 4, 0.5)}};
+  for (const Case& c : cases) {
+    IpoptOptions o;
+    o.preparation_s = 0;
+    if (c.rig == &beam) {
+      o.max_sustained_current_A = 0.3;
+      o.sustained_window_s = 5.0;
+    }
+    for (int order = 1; order <= 2; ++order) {
+      const IpoptCheckerResult r = ipopt_derivative_check(*c.rig, c.motion, order, o);
+      std::printf("[ ipopt ] %s: Ipopt's derivative checker, order %d: %d NLP(s), %d error(s)\n", c.name,
+                  order, r.nlps_checked, r.errors);
+      EXPECT_EQ(r.nlps_checked, 1) << c.name << "\n" << r.log;
+      EXPECT_EQ(r.errors, 0) << c.name << "\n" << r.log;
+    }
+  }
+}
+
 TEST(IpoptSchedule, AWarmStartThatBreaksTheSustainedLimitIsScaledToItAsAWhole) {
   // the thesis open loop does not know the sustained-current limit: the warm start is the open
   // loop scaled by one factor so that its filter peaks at the limit (docs/ipopt.md, warm start)

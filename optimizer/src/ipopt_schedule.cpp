@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <IpIpoptApplication.hpp>
+#include <IpJournalist.hpp>
 #include <IpTNLP.hpp>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 
 namespace smactl::optimizer {
@@ -720,6 +722,12 @@ void score(const tr::Schedule& s, const ModelRun& run, double prep_s, double& rm
 }
 
 thread_local double* g_gradient_check = nullptr;  // set by ipopt_gradient_check
+/// set by ipopt_derivative_check: Ipopt's own checker (1: first, 2: second order) on every NLP
+struct IpoptDerivativeCheck {
+  int order = 1;
+  std::ostringstream log;  ///< what the checker printed
+};
+thread_local IpoptDerivativeCheck* g_ipopt_check = nullptr;
 
 }  // namespace
 
@@ -805,6 +813,33 @@ double ipopt_gradient_check(const md::Rig& rig, const DesiredMotion& motion, con
   }
   g_gradient_check = nullptr;
   return worst;
+}
+
+IpoptCheckerResult ipopt_derivative_check(const md::Rig& rig, const DesiredMotion& motion, int order,
+                                          const IpoptOptions& o) {
+  if (order != 1 && order != 2) throw std::invalid_argument("ipopt_derivative_check: order 1 or 2, not " + std::to_string(order));
+  IpoptDerivativeCheck check;
+  check.order = order;
+  g_ipopt_check = &check;
+  IpoptOptions one = o;
+  one.max_outer_iterations = 1;
+  try {
+    ipopt_schedule(rig, motion, one);
+  } catch (...) {
+    g_ipopt_check = nullptr;
+    throw;
+  }
+  g_ipopt_check = nullptr;
+  IpoptCheckerResult r;
+  r.log = check.log.str();
+  // TNLPAdapter::CheckDerivatives ends with one of these two lines for every NLP it checks
+  const std::string none = "No errors detected by derivative checker.", some = "Derivative checker detected ";
+  for (std::size_t at = 0; (at = r.log.find(none, at)) != std::string::npos; at += none.size()) ++r.nlps_checked;
+  for (std::size_t at = 0; (at = r.log.find(some, at)) != std::string::npos; at += some.size()) {
+    ++r.nlps_checked;
+    r.errors += std::atoi(r.log.c_str() + at + some.size());
+  }
+  return r;
 }
 
 IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
@@ -985,7 +1020,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   }
   // nothing to gain on the model: the feasible warm start already tracks within a sixth of the
   // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
-  const bool nothing_to_gain = !g_gradient_check && best_violation == 0 && best_rms < resolution_file / 6.0;
+  const bool nothing_to_gain = !g_gradient_check && !g_ipopt_check && best_violation == 0 && best_rms < resolution_file / 6.0;
   if (nothing_to_gain) {
     res.ipopt_status = "Not_Run_Warm_Start_Within_Sensor_Resolution";
     res.converged = true;
@@ -1128,6 +1163,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
         app->Options()->SetNumericValue("mu_init", 1e-4);
       } else {
         app->Options()->SetNumericValue("mu_init", 0.1);
+      }
+      if (g_ipopt_check) {  // Ipopt's checker at the starting point, no iterations
+        app->Options()->SetStringValue("derivative_test", g_ipopt_check->order == 2 ? "second-order" : "first-order");
+        app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+        app->Options()->SetIntegerValue("max_iter", 0);
+        Ipopt::SmartPtr<Ipopt::StreamJournal> journal = new Ipopt::StreamJournal("smactl_derivative_check", Ipopt::J_WARNING);
+        journal->SetOutputStream(&g_ipopt_check->log);
+        app->Jnlst()->DeleteAllJournals();
+        app->Jnlst()->AddJournal(Ipopt::GetRawPtr(journal));
       }
       app->OptimizeTNLP(nlp);
       res.ipopt_status = nlp->status;

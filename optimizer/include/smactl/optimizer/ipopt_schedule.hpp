@@ -80,6 +80,17 @@ struct IpoptResult {
 double ipopt_gradient_check(const models::Rig& rig, const DesiredMotion& motion,
                             const IpoptOptions& options = {});
 
+/// What Ipopt's own derivative checker (`derivative_test`) reported on every NLP of the first
+/// outer iteration, at the starting point (the warm start), with no iterations made.
+struct IpoptCheckerResult {
+  int nlps_checked = 0;  ///< one per output of the rig
+  int errors = 0;        ///< entries off by more than Ipopt's derivative_test_tol (1e-4 relative)
+  std::string log;       ///< the checker's report
+};
+/// order 1: gradient and constraint Jacobian; 2: also the Hessian of the Lagrangian.
+IpoptCheckerResult ipopt_derivative_check(const models::Rig& rig, const DesiredMotion& motion, int order,
+                                          const IpoptOptions& options = {});
+
 /// The largest sustained RMS current (A) of a channel's currents sampled at dt_s (models::Limits).
 double sustained_current_A(const std::vector<double>& current_A, double dt_s, double window_s);
 
