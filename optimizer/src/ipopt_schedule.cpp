@@ -800,18 +800,26 @@ BeamThermalModes beam_thermal_modes(const md::Rig& rig, double dt) {
   return bm;
 }
 
-double ipopt_gradient_check(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
-  double worst = -1;
-  g_gradient_check = &worst;
+namespace {
+/// One outer iteration of ipopt_schedule with a check hook (g_gradient_check, g_ipopt_check) set,
+/// cleared again however it ends.
+template <class Check>
+void run_with_check(Check*& hook, Check* check, const md::Rig& rig, const DesiredMotion& motion,
+                    const IpoptOptions& o) {
+  struct Clear {
+    Check*& hook;
+    ~Clear() { hook = nullptr; }
+  } clear{hook};
+  hook = check;
   IpoptOptions one = o;
   one.max_outer_iterations = 1;
-  try {
-    ipopt_schedule(rig, motion, one);
-  } catch (...) {
-    g_gradient_check = nullptr;
-    throw;
-  }
-  g_gradient_check = nullptr;
+  ipopt_schedule(rig, motion, one);
+}
+}  // namespace
+
+double ipopt_gradient_check(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
+  double worst = -1;
+  run_with_check(g_gradient_check, &worst, rig, motion, o);
   return worst;
 }
 
@@ -820,16 +828,7 @@ IpoptCheckerResult ipopt_derivative_check(const md::Rig& rig, const DesiredMotio
   if (order != 1 && order != 2) throw std::invalid_argument("ipopt_derivative_check: order 1 or 2, not " + std::to_string(order));
   IpoptDerivativeCheck check;
   check.order = order;
-  g_ipopt_check = &check;
-  IpoptOptions one = o;
-  one.max_outer_iterations = 1;
-  try {
-    ipopt_schedule(rig, motion, one);
-  } catch (...) {
-    g_ipopt_check = nullptr;
-    throw;
-  }
-  g_ipopt_check = nullptr;
+  run_with_check(g_ipopt_check, &check, rig, motion, o);
   IpoptCheckerResult r;
   r.log = check.log.str();
   // TNLPAdapter::CheckDerivatives ends with one of these two lines for every NLP it checks
