@@ -80,6 +80,29 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
   return out;
 }
 
+/// Newton on R(x) = 0 from x to machine precision, steps clamped to +-cap, while `usable(dR/dx)`
+/// holds. The objective must be smooth to rounding, or Ipopt's line search stalls on the noise of a
+/// loosely converged equilibrium (docs/ipopt.md, Speed). At the rounding floor the residual stops
+/// falling: the loop ends there (without this stop two thirds of the solves ran all 60 iterations,
+/// dithering by ulps). `floor` (SI) keeps the relative steps meaningful near x = 0.
+template <class Residual, class Usable>
+double newton_to_rounding(const Residual& R, double x, double cap, double floor, const Usable& usable) {
+  double d = 0;
+  double r = R(x, &d, nullptr);
+  for (int it = 0; it < 60 && r != 0; ++it) {
+    if (!usable(d)) break;
+    const double step = std::clamp(-r / d, -cap, cap);
+    double d_new = 0;
+    const double r_new = R(x + step, &d_new, nullptr);
+    if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(x), floor)) break;
+    x += step;
+    r = r_new;
+    d = d_new;
+    if (std::abs(step) < 1e-15 * std::max(std::abs(x), floor)) break;
+  }
+  return x;
+}
+
 /// The quasi-static output of one channel at sample k as a function of its wires' temperatures,
 /// on the frozen branches.
 class OutputModel {
@@ -133,27 +156,12 @@ class WireOutput final : public OutputModel {
       if (dR_dx) *dR_dx = d;
       return r;
     };
-    // Newton to machine precision: the objective must be smooth to rounding, or Ipopt's line
-    // search stalls on the noise of a loosely converged equilibrium (docs/ipopt.md, Speed)
-    double x = std::isnan(guess) ? x_guess[k] : guess;
-    double d = 0;
-    double r = R(x, &d, nullptr);
     const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
-    for (int it = 0; it < 60 && r != 0; ++it) {
-      // a transformation plateau may soften (d >= 0): Newton still finds the nearby root, which
-      // is what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
-      if (d == 0 || !std::isfinite(d)) break;
-      const double step = std::clamp(-r / d, -cap, cap);
-      double d_new = 0;
-      const double r_new = R(x + step, &d_new, nullptr);
-      // at the rounding floor the residual stops falling: x is the root to machine precision
-      // (without this stop two thirds of the solves ran all 60 iterations, dithering by ulps)
-      if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(x), 1e-3)) break;
-      x += step;
-      r = r_new;
-      d = d_new;
-      if (std::abs(step) < 1e-15 * std::max(std::abs(x), 1e-3)) break;
-    }
+    // a transformation plateau may soften (d >= 0): Newton still finds the nearby root, which is
+    // what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
+    const double x = newton_to_rounding(R, std::isnan(guess) ? x_guess[k] : guess, cap, 1e-3,
+                                        [](double d) { return d != 0 && std::isfinite(d); });
+    double d = 0;
     std::array<double, 2> dR_dth{0, 0};
     R(x, &d, dR_dth.data());
     for (std::size_t w = 0; w < wires.size(); ++w) dx_dtheta[w] = d != 0 ? -dR_dth[w] / d : 0.0;
@@ -190,20 +198,11 @@ class BeamOutput final : public OutputModel {
       if (dR_dpsi) *dR_dpsi = d;
       return r;
     };
-    double psi = std::isnan(guess) ? x_guess[k] : guess;
+    // steps of at most 5 1/m; a branch that is not restoring (d <= 0) is left to the outer
+    // re-simulation
+    const double psi = newton_to_rounding(R, std::isnan(guess) ? x_guess[k] : guess, 5.0, 1e-2,
+                                          [](double d) { return d > 0; });
     double d = 0;
-    double r = R(psi, &d, nullptr);
-    for (int it = 0; it < 60 && r != 0; ++it) {  // to machine precision, as for the wires
-      if (!(d > 0)) break;  // not restoring: leave it to the outer re-simulation
-      const double step = std::clamp(-r / d, -5.0, 5.0);  // 1/m
-      double d_new = 0;
-      const double r_new = R(psi + step, &d_new, nullptr);
-      if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(psi), 1e-2)) break;
-      psi += step;
-      r = r_new;
-      d = d_new;
-      if (std::abs(step) < 1e-15 * std::max(std::abs(psi), 1e-2)) break;
-    }
     std::array<double, 2> dR_dth{0, 0};
     R(psi, &d, dR_dth.data());
     for (int w = 0; w < 2; ++w) dpsi_dtheta[w] = d != 0 ? -dR_dth[w] / d : 0.0;
@@ -918,22 +917,16 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // RMS, no better than no current, against 0.181 scaled). Without either the first solve had to
   // leave the open loop far behind to become feasible (frame saddle under 0.3 A: 1.85 1/m RMS).
   if (lim.sustained_A < kInf) {
-    const double a = std::exp(-dt / lim.window_s);
-    const double cap = lim.sustained_A * lim.sustained_A * (1 - 1e-5);  // the NLP's margin
-    bool clipped = false;
+    const double cap_A = lim.sustained_A * std::sqrt(1 - 1e-5);  // the NLP's margin on I_sus^2
+    bool scaled = false;
     for (std::vector<double>& ch : current) {
-      double s = 0, peak = 0;
-      for (double& I : ch) {
-        s = a * s + (1 - a) * I * I;
-        peak = std::max(peak, s);
-      }
-      if (peak > cap) {
-        const double f = std::sqrt(cap / peak);
-        for (double& I : ch) I *= f;
-        clipped = true;
+      const double peak_A = sustained_current_A(ch, dt, lim.window_s);
+      if (peak_A > cap_A) {
+        for (double& I : ch) I *= cap_A / peak_A;  // the filter is linear in I^2
+        scaled = true;
       }
     }
-    if (clipped) run = run_model(rig, current);
+    if (scaled) run = run_model(rig, current);
   }
   double best_rms = res.inverse_rms, best_max = res.predicted_max_abs;
   score(sched, run, res.preparation_s, best_rms, best_max);
