@@ -28,6 +28,7 @@ struct ScheduleOptions {
   bool quasi_static = false, no_interpolation = false, json = false;
   double preparation_s = 10.0;
   double smoothness = -1;
+  int one_step_iterations = -1;
   double max_sustained_current_A = std::nan(""), sustained_window_s = std::nan("");
   bool verbose = false;
   bool fold_mismatch = false;
@@ -69,6 +70,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.preparation_s = o.preparation_s;
     opt.verbose = o.verbose;
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
+    if (o.one_step_iterations >= 0) opt.one_step_outer_iterations = o.one_step_iterations;
     opt.max_sustained_current_A = o.max_sustained_current_A;
     opt.sustained_window_s = o.sustained_window_s;
     try {
@@ -107,6 +109,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                   {"feasible", ip.feasible},
                   {"converged", ip.converged},
                   {"outer_iterations", ip.outer_iterations},
+                  {"one_step_outer_iterations", ip.one_step_outer_iterations},
                   {"iterations", ip.ipopt_iterations},
                   {"wall_s", ip.wall_s},
                   {"predicted_rms", ip.predicted_rms},
@@ -192,6 +195,10 @@ void add_schedule_commands(CLI::App& app) {
       ->check(CLI::IsMember({"inverse", "ipopt"}))
       ->capture_default_str();
   s->add_option("--smoothness", o->smoothness, "ipopt: weight of (u_k - u_{k-1})^2, output unit^2 per A^4 (default 1e-4)");
+  s->add_option("--one-step-iterations", o->one_step_iterations,
+                "ipopt: outer iterations with the one-step hysteresis model where the frozen branches are stuck "
+                "(default 0: none; docs/ipopt.md, the one-step model)")
+      ->check(CLI::Range(0, 1000));
   s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
   s->add_flag("--fold-mismatch", o->fold_mismatch,
               "Study: make the schedule for the rig's true plant (its mismatch folded into the model), to "

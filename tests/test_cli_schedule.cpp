@@ -50,6 +50,7 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
   EXPECT_LE(j["ipopt"]["predicted_rms"].get<double>(), j["ipopt"]["inverse_model_rms"].get<double>());
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 100.0);
+  EXPECT_EQ(j["ipopt"]["one_step_outer_iterations"].get<int>(), 0);  // opt-in
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
 }
@@ -68,6 +69,10 @@ TEST_F(CliSchedule, Errors) {
                          qpath("b.csv") + " -o " + qpath("s.csv"));
   EXPECT_EQ(ib.exit_code, 2);  // CLI11: not a positive number
   EXPECT_CONTAINS(ib.err, "-0.7");
+  const auto os = smactl("schedule --rig mass --method ipopt --one-step-iterations -2 --trajectory " + qpath("t.csv") +
+                         " -o " + qpath("s.csv"));
+  EXPECT_EQ(os.exit_code, 2);
+  EXPECT_CONTAINS(os.err, "--one-step-iterations: Value -2 not in range 0 to 1000");
 }
 
 TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {

@@ -4,6 +4,7 @@
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
+#include <smactl/trajectories/trajectory.hpp>
 
 #include <gtest/gtest.h>
 
@@ -44,6 +45,15 @@ TEST(IpoptSchedule, GradientMatchesFiniteDifferences) {
   EXPECT_LT(err, 1e-5);
   const md::Rig d = model("differential");
   EXPECT_LT(ipopt_gradient_check(d, sine(d, 3.5e-3, 1.5e-3, 10, 10)), 1e-5);
+  // the one-step model of the hysteresis (forward-mode derivatives through the return map)
+  IpoptOptions one_step;
+  one_step.one_step_from_start = true;
+  const double err1 = ipopt_gradient_check(r, sine(r, 6e-3, 1.5e-3, 10, 10), one_step);
+  const double err2 = ipopt_gradient_check(d, sine(d, 3.5e-3, 1.5e-3, 10, 10), one_step);
+  std::printf("[ ipopt ] one-step model: max relative error %.3g (mass), %.3g (differential)\n", err1, err2);
+  EXPECT_GE(err1, 0.0);
+  EXPECT_LT(err1, 1e-5);
+  EXPECT_LT(err2, 1e-5);
 }
 
 TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
@@ -136,6 +146,46 @@ TEST(IpoptSchedule, PerWireAmplifiersMayHeatBothWiresAndTrackBetterThanOne) {
               "per wire %.4f / %.4f, thesis open loop + PI %.4f\n",
               one.closed_loop_rms_planned, one.closed_loop_rms_desired, two.closed_loop_rms_planned,
               two.closed_loop_rms_desired, two.closed_loop_rms_warm_start);
+}
+
+TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
+  // docs/ipopt.md, the one-step model (opt-in): on a block wave the frozen-branch outer loop stops
+  // on its rejections (a sample frozen on a transformation line moves back along it when cooled);
+  // the one-step model sees the wire leave the line. Bias spring, 1.5 mm block of 5 s.
+  const md::Rig r = model("bias-spring");
+  trajectories::WaveParameters w;
+  w.amplitude = 1.5e-3;
+  w.offset = 6e-3;
+  w.period_s = 5;
+  DesiredMotion m;
+  m.time_s = trajectories::uniform_times(20, r.sample_rate_Hz);
+  m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
+  const IpoptResult a = ipopt_schedule(r, m, IpoptOptions{});
+  IpoptOptions one_step;
+  one_step.one_step_outer_iterations = 6;
+  const IpoptResult b = ipopt_schedule(r, m, one_step);
+  std::printf("[ ipopt ] bias spring, block 5 s: thesis open loop %.4f mm; frozen branches %.4f mm (%d outer, "
+              "%.1f s); then the one-step model %.4f mm (%d + %d outer, %.1f s)\n",
+              a.inverse_rms, a.predicted_rms, a.outer_iterations, a.wall_s, b.predicted_rms,
+              b.outer_iterations - b.one_step_outer_iterations, b.one_step_outer_iterations, b.wall_s);
+  EXPECT_EQ(a.one_step_outer_iterations, 0);  // off by default
+  EXPECT_GT(b.one_step_outer_iterations, 0);
+  EXPECT_TRUE(b.feasible);
+  EXPECT_LT(b.predicted_rms, a.predicted_rms);
+  for (double I : b.schedule.current_A[0]) {
+    EXPECT_GE(I, 0.0);
+    EXPECT_LE(I, r.limits.max_current_A + 1e-12);
+  }
+  EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
+  EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  IpoptOptions bad = one_step;
+  bad.one_step_smoothing = 0;
+  try {
+    ipopt_schedule(r, m, bad);
+    ADD_FAILURE() << "a smoothing of 0 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("smoothing 0 (in (0, 0.1] of the loop)"), std::string::npos) << e.what();
+  }
 }
 
 TEST(IpoptSchedule, TighterLimitsAreRespected) {
@@ -269,15 +319,20 @@ TEST(IpoptSchedule, IpoptsOwnDerivativeCheckerFindsNoErrors) {
     const char* name;
     const md::Rig* rig;
     DesiredMotion motion;
+    bool one_step = false;
   };
   const Case cases[] = {{"mass", &mass, sine(mass, 6e-3, 1.5e-3, 4, 4)},
                         {"differential", &diff, sine(diff, 3.5e-3, 1.5e-3, 4, 2)},
                         {"differential per wire", &per_wire, sine(per_wire, 3.5e-3, 1.5e-3, 4, 2)},
                         // an active sustained limit, so that the beam's NLP is built and solved
-                        {"beam", &beam, curvature_sine(beam, 1, 0.35, 4, 0.5)}};
+                        {"beam", &beam, curvature_sine(beam, 1, 0.35, 4, 0.5)},
+                        // the one-step model of the hysteresis instead of frozen branches
+                        {"mass, one-step model", &mass, sine(mass, 6e-3, 1.5e-3, 4, 4), true},
+                        {"differential per wire, one-step model", &per_wire, sine(per_wire, 3.5e-3, 1.5e-3, 4, 2), true}};
   for (const Case& c : cases) {
     IpoptOptions o;
     o.preparation_s = 0;
+    o.one_step_from_start = c.one_step;
     if (c.rig == &beam) {
       o.max_sustained_current_A = 0.3;
       o.sustained_window_s = 5.0;

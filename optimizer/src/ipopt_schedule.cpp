@@ -40,8 +40,11 @@ bool is_beam(const md::Rig& r) { return r.type == md::RigType::beam || r.type ==
 /// Which coordinate of a wire is frozen at a sample: m on an elastic line, xi on a
 /// transformation side (2.20-2.21), or nothing for a slack wire.
 struct BranchSpec {
-  enum Kind { elastic, transformation, slack } kind = elastic;
+  /// one_step: the return map of one sample from the previous sample's martensite fraction
+  /// `fixed` (docs/ipopt.md, "the one-step model"), the ends of the loop smoothed over `smoothing`
+  enum Kind { elastic, transformation, slack, one_step } kind = elastic;
   double fixed = 0;
+  double smoothing = 0;
   bool operator==(const BranchSpec& o) const {
     return kind == o.kind && (kind == slack || std::abs(fixed - o.fixed) < 1e-6);
   }
@@ -53,12 +56,63 @@ struct BranchForce {
   double f_N = 0, df_de_N = 0, df_dtheta_N_per_K = 0;
 };
 
+/// A value with its derivatives by strain and temperature (forward mode, two directions).
+struct Dual2 {
+  double v = 0, de = 0, dth = 0;
+};
+Dual2 operator+(Dual2 a, Dual2 b) { return {a.v + b.v, a.de + b.de, a.dth + b.dth}; }
+Dual2 operator-(Dual2 a, Dual2 b) { return {a.v - b.v, a.de - b.de, a.dth - b.dth}; }
+Dual2 operator*(Dual2 a, Dual2 b) { return {a.v * b.v, a.de * b.v + a.v * b.de, a.dth * b.v + a.v * b.dth}; }
+Dual2 operator/(Dual2 a, Dual2 b) {
+  const double q = a.v / b.v;
+  return {q, (a.de - q * b.de) / b.v, (a.dth - q * b.dth) / b.v};
+}
+Dual2 constant(double c) { return {c, 0, 0}; }
+/// The lower end of the loop coordinate (or of m) at 0: x itself for x >= 0, constant -delta/2
+/// below -delta, C2 between (slope 3s^2 - 2s^3, s = 1 + x/delta). Exact inside the loop, so that
+/// the accepted schedule's states are reproduced; C2 so that finite differences of the exact
+/// gradient (the Hessian) stay accurate across the ends.
+Dual2 soft_floor(Dual2 x, double delta) {
+  if (x.v >= 0) return x;
+  if (x.v <= -delta) return constant(-delta / 2);
+  const double t = 1 + x.v / delta;
+  const double g = t * t * (3 - 2 * t);
+  return {-delta * (0.5 - t * t * t + 0.5 * t * t * t * t), g * x.de, g * x.dth};
+}
+Dual2 soft_ceiling(Dual2 x, double delta) { return constant(1) - soft_floor(constant(1) - x, delta); }
+
 /// `at`: the material's coefficients at theta_C (2.26).
 /// `free_wire`: a free wire goes slack instead of pushing; an embedded one carries compression.
 BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::WireGeometry& g, const BranchSpec& b,
                             double e, double theta_C, bool free_wire) {
   BranchForce out;
   if (b.kind == BranchSpec::slack) return out;
+  if (b.kind == BranchSpec::one_step) {
+    // the return map of one sample from the previous sample's martensite fraction m_p: elastic
+    // (m = m_p, 2.31) while xi stays in the loop, on the AM line (xi = 1) or the MA line (xi = 0,
+    // 2.34) beyond it, elastic again past m = 0 or 1. One formula, smooth but for the ends:
+    // xi at m_p, clamped to the loop; m on that xi; xi again at that m (2.24 each time).
+    const double delta = b.smoothing, m_p = b.fixed;
+    const Dual2 E{e, 1, 0};
+    md::CoefficientsAt<Dual2> c;  // 2.26 with d/dtheta
+    for (int i = 0; i < 4; ++i) {
+      c.e[i] = {at.e[i], 0, at.de_dtheta[i]};
+      c.p[i] = {at.p[i], 0, at.dp_dtheta[i]};
+    }
+    const auto xi_at = [&](Dual2 m) { return (E - c.e[0] - c.e[2] * m) / (c.e[1] + c.e[3] * m); };  // 2.24
+    const auto m_at = [&](Dual2 xi) { return (E - c.e[0] - c.e[1] * xi) / (c.e[2] + c.e[3] * xi); };  // 2.24
+    Dual2 xi = xi_at(constant(m_p));
+    if (m_p > 0) xi = soft_floor(xi, delta);    // MA can transform
+    if (m_p < 1) xi = soft_ceiling(xi, delta);  // AM can transform
+    const Dual2 m = soft_ceiling(soft_floor(m_at(xi), delta), delta);
+    const Dual2 p = md::strain_stress(c, m, xi_at(m)).stress_Pa;  // 2.25
+    if (free_wire && p.v <= 0) return out;
+    const double st = std::sqrt(1 + 2 * e);
+    out.f_N = st * p.v * g.a_ref_m2;  // force_from_strain_stress
+    out.df_de_N = (p.v / st + st * p.de) * g.a_ref_m2;
+    out.df_dtheta_N_per_K = st * p.dth * g.a_ref_m2;
+    return out;
+  }
   md::WireState<double> s;
   s.theta_C = theta_C;
   md::Branch br = md::Branch::elastic;
@@ -85,15 +139,22 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
 /// loosely converged equilibrium (docs/ipopt.md, Speed). At the rounding floor the residual stops
 /// falling: the loop ends there (without this stop two thirds of the solves ran all 60 iterations,
 /// dithering by ulps). `floor` (SI) keeps the relative steps meaningful near x = 0.
+/// `backtrack`: a step that raises |R| is halved until it does not (the one-step model's kinks
+/// can send a full step past the slack end of a wire).
 template <class Residual, class Usable>
-double newton_to_rounding(const Residual& R, double x, double cap, double floor, const Usable& usable) {
+double newton_to_rounding(const Residual& R, double x, double cap, double floor, const Usable& usable,
+                          bool backtrack = false) {
   double d = 0;
   double r = R(x, &d, nullptr);
   for (int it = 0; it < 60 && r != 0; ++it) {
     if (!usable(d)) break;
-    const double step = std::clamp(-r / d, -cap, cap);
+    double step = std::clamp(-r / d, -cap, cap);
     double d_new = 0;
-    const double r_new = R(x + step, &d_new, nullptr);
+    double r_new = R(x + step, &d_new, nullptr);
+    for (int half = 0; backtrack && half < 40 && !(std::abs(r_new) < std::abs(r)); ++half) {
+      step *= 0.5;
+      r_new = R(x + step, &d_new, nullptr);
+    }
     if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(x), floor)) break;
     x += step;
     r = r_new;
@@ -159,8 +220,9 @@ class WireOutput final : public OutputModel {
     const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
     // a transformation plateau may soften (d >= 0): Newton still finds the nearby root, which is
     // what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
+    const bool one_step = branch[0][k].kind == BranchSpec::one_step;
     const double x = newton_to_rounding(R, std::isnan(guess) ? x_guess[k] : guess, cap, 1e-3,
-                                        [](double d) { return d != 0 && std::isfinite(d); });
+                                        [](double d) { return d != 0 && std::isfinite(d); }, one_step);
     double d = 0;
     std::array<double, 2> dR_dth{0, 0};
     R(x, &d, dR_dth.data());
@@ -251,6 +313,9 @@ struct ChannelProblem {
   double sustained_u_max = kInf, sustained_a = 0;  ///< s_{k+1} = a s_k + (1 - a) sum_w u_w,k
   double smooth = 1e-4;
   bool exact_hessian = true;  ///< false: Gauss-Newton
+  /// central differences of the exact dx/dtheta for d2x/dtheta2; the one-step model's ends curve
+  /// over ~0.06 K (smoothing 3e-3 of the loop), so it takes a finer step than the frozen branches
+  double hessian_step_K = 1e-3;
   double proximal = 0;                      ///< rho of rho sum (u - u_ref)^2: a trust region
   std::vector<std::vector<double>> u_ref;   ///< [wire][k], the linearisation point
   bool sustained() const { return sustained_u_max < kInf; }
@@ -541,7 +606,7 @@ class ChannelNlp : public Ipopt::TNLP {
         std::array<double, 2> th{0, 0}, dp{0, 0}, dm{0, 0};
         for (int w = 0; w < p_.W; ++w) th[w] = theta(x, w, k);
         for (int b = 0; b < p_.W; ++b) {
-          const double h = 1e-3;  // K
+          const double h = p_.hessian_step_K;
           // Newton from the first-order prediction around the converged x_k: the same root, sooner
           th[b] += h;
           p_.output->equilibrium(k, th.data(), dp.data(), x_[k] + dx_[b][k] * h);
@@ -659,13 +724,20 @@ ModelRun run_model(const md::Rig& rig, const std::vector<std::vector<double>>& c
   return r;
 }
 
-std::vector<BranchSpec> classify(const ModelRun& run, int wire) {
+/// Each sample's branch in a model run: frozen (elastic at its m, on a transformation line at
+/// its xi, or slack), or with `one_step_smoothing` > 0 the one-step model from the previous
+/// sample's m.
+std::vector<BranchSpec> classify(const ModelRun& run, int wire, double one_step_smoothing) {
   std::vector<BranchSpec> b(run.wires.size());
   for (std::size_t k = 0; k < run.wires.size(); ++k) {
     const md::WireReport& w = run.wires[k][wire];
     BranchSpec s;
     if (w.slack) {
       s.kind = BranchSpec::slack;
+    } else if (one_step_smoothing > 0) {
+      s.kind = BranchSpec::one_step;
+      s.fixed = run.wires[k > 0 ? k - 1 : 0][wire].m;
+      s.smoothing = one_step_smoothing;
     } else if (k > 0 && std::abs(w.m - run.wires[k - 1][wire].m) > 1e-9 &&
                (w.xi < 1e-9 || w.xi > 1 - 1e-9)) {
       s.kind = BranchSpec::transformation;
@@ -810,8 +882,9 @@ void run_with_check(Check*& hook, Check* check, const md::Rig& rig, const Desire
     ~Clear() { hook = nullptr; }
   } clear{hook};
   hook = check;
-  IpoptOptions one = o;
+  IpoptOptions one = o;  // one outer iteration, of the frozen branches or the one-step model
   one.max_outer_iterations = 1;
+  one.one_step_outer_iterations = o.one_step_from_start ? 1 : 0;
   ipopt_schedule(rig, motion, one);
 }
 }  // namespace
@@ -1017,12 +1090,35 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     res.ipopt_status = "Not_Run_Warm_Start_Within_Sensor_Resolution";
     res.converged = true;
   }
-  for (int outer = 0; !nothing_to_gain && outer < o.max_outer_iterations; ++outer) {
+  // Where the frozen branches are stuck (rejections, or the outer budget spent), the one-step
+  // model: each sample's return map from the previous sample's state, so that the NLP sees a
+  // wire leave a transformation line when it is cooled and enter one when it is heated (block
+  // waves: docs/ipopt.md). Wire rigs; the beam's FEM outer iterations cost too much for it.
+  if (o.one_step_outer_iterations < 0 || ((o.one_step_outer_iterations > 0 || o.one_step_from_start) &&
+                                           !(o.one_step_smoothing > 0 && o.one_step_smoothing <= 0.1))) {
+    throw std::invalid_argument("ipopt schedule: one-step model: " + std::to_string(o.one_step_outer_iterations) +
+                                " outer iterations (>= 0) and smoothing " + tr::format_number(o.one_step_smoothing) +
+                                " (in (0, 0.1] of the loop)");
+  }
+  bool one_step = o.one_step_from_start && !beam;
+  int outer_budget = one_step ? o.one_step_outer_iterations : o.max_outer_iterations;
+  const auto start_one_step = [&] {
+    if (one_step || beam || o.one_step_outer_iterations <= 0) return false;
+    one_step = true;
+    rho = kRho0;
+    rejected_in_a_row = 0;
+    outer_budget = res.outer_iterations + o.one_step_outer_iterations;
+    if (o.verbose) std::cerr << "ipopt: the frozen branches are stuck; the one-step model from here\n";
+    return true;
+  };
+  for (int outer = 0; !nothing_to_gain; ++outer) {
+    if (outer >= outer_budget && (o.max_outer_iterations == 0 || !start_one_step())) break;
+    if (one_step) ++res.one_step_outer_iterations;
     res.outer_iterations = outer + 1;
     current = best_current;
     run = best_run;
     std::vector<std::vector<BranchSpec>> branches(n_wires);
-    for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w));
+    for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w), one_step ? o.one_step_smoothing : 0.0);
     last_branches = branches;
     std::vector<std::vector<double>> next = current;
     bool solved_all = true;
@@ -1044,6 +1140,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
       }
       p.smooth = o.smoothness_weight;
       p.exact_hessian = !std::getenv("SMACTL_IPOPT_GAUSS_NEWTON");
+      if (one_step) p.hessian_step_K = 1e-4;
       for (int k = 0; k < N; ++k) p.x_d.push_back(sched.ref[out][k] / p.out_scale);
       std::vector<int> ws;
       for (const WireSlot& sl : group.slots) ws.push_back(sl.wire);
@@ -1208,7 +1305,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     if (better) {
       const bool branches_agree = [&] {
         for (std::size_t w = 0; w < n_wires; ++w) {
-          if (!(classify(run, static_cast<int>(w)) == last_branches[w])) return false;
+          if (!(classify(run, static_cast<int>(w), one_step ? o.one_step_smoothing : 0.0) == last_branches[w])) return false;
         }
         return true;
       }();
@@ -1226,6 +1323,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     } else {
       rho *= kGrow;
       if (++rejected_in_a_row >= kMaxRejections) {
+        if (start_one_step()) continue;
         res.converged = true;  // no better schedule near the accepted one
         break;
       }

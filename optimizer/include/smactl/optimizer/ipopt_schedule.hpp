@@ -8,8 +8,9 @@
 // objective is the tracking error of the model's quasi-static output (wire rigs: force balance;
 // beam: the moment balance 5.33) plus a small penalty on current changes. The hysteresis is handled
 // by fixing the branch sequence (which coordinate of each wire is frozen at every sample) from a
-// simulation of the model, solving, re-simulating and repeating until the branches agree; the
-// first schedule is the thesis's inverse model. Every candidate is judged by the exact simulation
+// simulation of the model, solving, re-simulating and repeating until the branches agree (where
+// that is stuck, optionally by each sample's one-step return map from the previous sample's
+// state); the first schedule is the thesis's inverse model. Every candidate is judged by the exact simulation
 // of the model plant.
 #pragma once
 
@@ -27,7 +28,18 @@ namespace smactl::optimizer {
 struct IpoptOptions {
   /// weight of sum (u_k - u_{k-1})^2, in (output file unit)^2 per A^4
   double smoothness_weight = 1e-4;
+  /// outer iterations on frozen branches (0: the warm start is written)
   int max_outer_iterations = 12;
+  /// then, where the frozen branches are stuck (five rejections in a row, or the budget above
+  /// spent), up to this many with the one-step model of the hysteresis (each sample's return
+  /// map from the previous sample's martensite fraction: block waves, docs/ipopt.md); wire rigs.
+  /// Opt-in (`--one-step-iterations`): on the tracking table it mends three block rows and spoils
+  /// one, at 3-20 times the time, and its inner solves never converge
+  int one_step_outer_iterations = 0;
+  /// the one-step model's smoothing of the loop's ends, in the loop coordinate and m (-)
+  double one_step_smoothing = 3e-3;
+  /// the one-step model from the first outer iteration (tests and studies; wire rigs)
+  bool one_step_from_start = false;
   int max_ipopt_iterations = 80;
   /// Ipopt's tol; the inner solves also stop at an "acceptable" point whose objective changes by
   /// less than acceptable_objective_change (relative) over 3 iterations (docs/ipopt.md, Speed)
@@ -54,6 +66,7 @@ struct IpoptResult {
   bool converged = false;           ///< branch sequence agreed and Ipopt succeeded
   bool feasible = false;            ///< every limit holds in the exact simulation
   int outer_iterations = 0;
+  int one_step_outer_iterations = 0;  ///< of outer_iterations, with the one-step model
   int ipopt_iterations = 0;         ///< summed over the outer iterations
   double wall_s = 0;
   double predicted_rms = 0, predicted_max_abs = 0;   ///< exact model simulation, file units
