@@ -16,12 +16,23 @@
 # Usage:
 #   scripts/ipopt-tracking.sh [rig ...]   (default: mass bias-spring differential differential-per-wire
 #                                          finger finger-per-wire frame)
+#   scripts/ipopt-tracking.sh --seeds N [rig ...]   (default: differential differential-per-wire)
+#     the differential's mismatch has random parts per wire (tau, c, prestrain, from `seed:`):
+#     thesis OL + PI and Ipopt + PI (advised) on the 1.5 mm waves for mismatch seeds 1..N, the
+#     same schedules every time (they are made on the nominal model); a table of both RMS per seed
+#     and how often Ipopt + PI is worse. The rig files use seed 3.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 smactl=${SMACTL:-build/bin/smactl}
 work=out/ipopt-tracking
 mkdir -p "$work"
+seeds=0
+if [ "${1:-}" = --seeds ]; then
+  seeds=$2
+  shift 2
+  [ $# -eq 0 ] && set -- differential differential-per-wire
+fi
 rigs=("$@")
 [ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger finger-per-wire frame)
 
@@ -81,6 +92,48 @@ mkdir -p "$work/rigs"
 for f in mass bias-spring differential differential-per-wire finger finger-per-wire frame; do
   { cat "examples/rigs/$f.yaml"; printf '\nsafety:\n  temperature: hold\n'; } > "$work/rigs/$f.yaml"
 done
+# seed_row RIG LABEL PERIOD BASE: the seeds table's row for BASE-traj.csv
+seed_row() {
+  local name=$1 label=$2 period=$3 b=$4 rig=$work/rigs/$1.yaml n worse=0 inv ip sum_inv=0 sum_ip=0 cells=""
+  "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-seeds-inv.csv" >/dev/null
+  "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-seeds-ipopt.csv" >/dev/null
+  for ((n = 1; n <= seeds; n++)); do
+    sed "s/^  seed: .*/  seed: $n/" "$rig" > "$work/rigs/$name-seed.yaml"
+    "$smactl" simulate --rig "$work/rigs/$name-seed.yaml" --schedule "$b-seeds-inv.csv" --controller ol+pi -o "$b-seed-inv.csv" >/dev/null
+    "$smactl" simulate --rig "$work/rigs/$name-seed.yaml" --schedule "$b-seeds-ipopt.csv" --controller ol+pi -o "$b-seed-ipopt.csv" >/dev/null
+    inv=$(rms "$b-seed-inv.csv" "$period" true 1 %.3f)
+    ip=$(rms "$b-seed-ipopt.csv" "$period" true 1 %.3f)
+    cells="$cells $inv / $ip |"
+    worse=$(awk -v a="$inv" -v b="$ip" -v w="$worse" 'BEGIN {print w + (b > a)}')
+    sum_inv=$(awk -v s="$sum_inv" -v a="$inv" 'BEGIN {print s + a}')
+    sum_ip=$(awk -v s="$sum_ip" -v a="$ip" 'BEGIN {print s + a}')
+  done
+  echo "| $name | $label | $period |$cells $(awk -v a="$sum_inv" -v n="$seeds" 'BEGIN {printf "%.3f", a / n}') / $(awk -v a="$sum_ip" -v n="$seeds" 'BEGIN {printf "%.3f", a / n}') | $worse of $seeds |"
+}
+
+if [ "$seeds" -gt 0 ]; then
+  header="| rig | shape | period (s) |"
+  rule="|---|---|---:|"
+  for ((n = 1; n <= seeds; n++)); do header="$header seed $n: thesis OL + PI / Ipopt + PI |"; rule="$rule---:|"; done
+  echo "$header mean | Ipopt + PI worse |"
+  echo "$rule---:|---:|"
+  for rig in "${rigs[@]}"; do
+    case $rig in
+      differential | differential-per-wire) ;;
+      *) echo "--seeds: differential or differential-per-wire (the other rigs' mismatches have no random parts), not $rig" >&2; exit 2 ;;
+    esac
+    for shape in sawtooth sinusoid block; do
+      for period in 5 10 15; do
+        b=$work/$rig-$shape-$period
+        "$smactl" trajectory --rig differential --shape "$shape" --amplitude 1.5 --offset 3.8 \
+          --period "$period" --duration $((4 * period)) -o "$b-traj.csv" >/dev/null
+        seed_row "$rig" "$shape" "$period" "$b"
+      done
+    done
+  done
+  exit 0
+fi
+
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for rig in "${rigs[@]}"; do
