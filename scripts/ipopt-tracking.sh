@@ -21,6 +21,8 @@
 #     thesis OL + PI and Ipopt + PI (advised) on the 1.5 mm waves for mismatch seeds 1..N, the
 #     same schedules every time (they are made on the nominal model); a table of both RMS per seed
 #     and how often Ipopt + PI is worse. The rig files use seed 3.
+# IPOPT_FLAGS (environment): more flags for every `smactl schedule --method ipopt`, e.g.
+#   IPOPT_FLAGS="--one-step-iterations 6" (docs/ipopt.md, the one-step model).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -61,7 +63,7 @@ row() {
   local name=$1 label=$2 period=$3 b=$4 scale=$5 fmt=$6 start secs mode rig=$work/rigs/$1.yaml
   "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-inv.csv" >/dev/null
   start=$(date +%s.%N)
-  "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
+  "$smactl" schedule --rig "$rig" --method ipopt ${IPOPT_FLAGS:-} --trajectory "$b-traj.csv" -o "$b-ipopt.csv" >/dev/null
   secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", b - a}')
   for mode in pi ol+pi; do
     "$smactl" simulate --rig "$rig" --schedule "$b-inv.csv" --controller "$mode" -o "$b-inv-$mode.csv" >/dev/null
@@ -96,7 +98,7 @@ done
 seed_row() {
   local name=$1 label=$2 period=$3 b=$4 rig=$work/rigs/$1.yaml n worse=0 inv ip sum_inv=0 sum_ip=0 cells=""
   "$smactl" schedule --rig "$rig" --trajectory "$b-traj.csv" -o "$b-seeds-inv.csv" >/dev/null
-  "$smactl" schedule --rig "$rig" --method ipopt --trajectory "$b-traj.csv" -o "$b-seeds-ipopt.csv" >/dev/null
+  "$smactl" schedule --rig "$rig" --method ipopt ${IPOPT_FLAGS:-} --trajectory "$b-traj.csv" -o "$b-seeds-ipopt.csv" >/dev/null
   for ((n = 1; n <= seeds; n++)); do
     sed "s/^  seed: .*/  seed: $n/" "$rig" > "$work/rigs/$name-seed.yaml"
     "$smactl" simulate --rig "$work/rigs/$name-seed.yaml" --schedule "$b-seeds-inv.csv" --controller ol+pi -o "$b-seed-inv.csv" >/dev/null

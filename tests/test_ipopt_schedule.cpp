@@ -51,7 +51,8 @@ TEST(IpoptSchedule, GradientMatchesFiniteDifferences) {
   const double err1 = ipopt_gradient_check(r, sine(r, 6e-3, 1.5e-3, 10, 10), one_step);
   const double err2 = ipopt_gradient_check(d, sine(d, 3.5e-3, 1.5e-3, 10, 10), one_step);
   std::printf("[ ipopt ] one-step model: max relative error %.3g (mass), %.3g (differential)\n", err1, err2);
-  EXPECT_GE(err1, 0.0);
+  EXPECT_GE(err1, 0.0);  // -1: the check never ran
+  EXPECT_GE(err2, 0.0);
   EXPECT_LT(err1, 1e-5);
   EXPECT_LT(err2, 1e-5);
 }
@@ -160,8 +161,10 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
   DesiredMotion m;
   m.time_s = trajectories::uniform_times(20, r.sample_rate_Hz);
   m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
-  const IpoptResult a = ipopt_schedule(r, m, IpoptOptions{});
-  IpoptOptions one_step;
+  IpoptOptions frozen;
+  frozen.may_keep_warm_start = false;  // compare Ipopt's schedules, not the closed-loop choice
+  const IpoptResult a = ipopt_schedule(r, m, frozen);
+  IpoptOptions one_step = frozen;
   one_step.one_step_outer_iterations = 6;
   const IpoptResult b = ipopt_schedule(r, m, one_step);
   std::printf("[ ipopt ] bias spring, block 5 s: thesis open loop %.4f mm; frozen branches %.4f mm (%d outer, "
@@ -178,6 +181,13 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
   }
   EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  // one_step_from_start (the derivative checks' NLPs) is honoured: one outer iteration, one-step
+  IpoptOptions first = frozen;
+  first.one_step_from_start = true;
+  first.one_step_outer_iterations = 1;
+  const IpoptResult c = ipopt_schedule(r, m, first);
+  EXPECT_EQ(c.outer_iterations, 1);
+  EXPECT_EQ(c.one_step_outer_iterations, 1);
   IpoptOptions bad = one_step;
   bad.one_step_smoothing = 0;
   try {

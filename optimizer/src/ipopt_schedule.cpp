@@ -70,8 +70,9 @@ Dual2 operator/(Dual2 a, Dual2 b) {
 Dual2 constant(double c) { return {c, 0, 0}; }
 /// The lower end of the loop coordinate (or of m) at 0: x itself for x >= 0, constant -delta/2
 /// below -delta, C2 between (slope 3s^2 - 2s^3, s = 1 + x/delta). Exact inside the loop, so that
-/// the accepted schedule's states are reproduced; C2 so that finite differences of the exact
-/// gradient (the Hessian) stay accurate across the ends.
+/// the accepted schedule's states there are reproduced (a state on a transformation line sits
+/// delta/2 beyond it); C2 so that finite differences of the exact gradient (the Hessian) stay
+/// accurate across the ends.
 Dual2 soft_floor(Dual2 x, double delta) {
   if (x.v >= 0) return x;
   if (x.v <= -delta) return constant(-delta / 2);
@@ -155,6 +156,7 @@ double newton_to_rounding(const Residual& R, double x, double cap, double floor,
       step *= 0.5;
       r_new = R(x + step, &d_new, nullptr);
     }
+    if (backtrack && !(std::abs(r_new) < std::abs(r))) break;  // no step lowers |R|: stay
     if (std::abs(r_new) >= std::abs(r) && std::abs(step) < 1e-12 * std::max(std::abs(x), floor)) break;
     x += step;
     r = r_new;
@@ -220,7 +222,8 @@ class WireOutput final : public OutputModel {
     const double cap = 0.02 * wires[0].geometry.l_ref_m / std::max(1e-3, std::abs(wires[0].gain_m[dof]));
     // a transformation plateau may soften (d >= 0): Newton still finds the nearby root, which is
     // what the frozen-branch model needs to stay smooth; only d = 0 (slack) stops it
-    const bool one_step = branch[0][k].kind == BranchSpec::one_step;
+    const bool one_step = std::any_of(branch.begin(), branch.end(),
+                                      [&](const std::vector<BranchSpec>& b) { return b[k].kind == BranchSpec::one_step; });
     const double x = newton_to_rounding(R, std::isnan(guess) ? x_guess[k] : guess, cap, 1e-3,
                                         [](double d) { return d != 0 && std::isfinite(d); }, one_step);
     double d = 0;
@@ -915,6 +918,12 @@ IpoptCheckerResult ipopt_derivative_check(const md::Rig& rig, const DesiredMotio
 
 IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
+  if (o.one_step_outer_iterations < 0 || ((o.one_step_outer_iterations > 0 || o.one_step_from_start) &&
+                                           !(o.one_step_smoothing > 0 && o.one_step_smoothing <= 0.1))) {
+    throw std::invalid_argument("ipopt schedule: one-step model: " + std::to_string(o.one_step_outer_iterations) +
+                                " outer iterations (>= 0) and smoothing " + tr::format_number(o.one_step_smoothing) +
+                                " (in (0, 0.1] of the loop)");
+  }
   IpoptResult res;
   InverseOptions io;
   io.preparation_s = o.preparation_s;
@@ -1094,12 +1103,6 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // model: each sample's return map from the previous sample's state, so that the NLP sees a
   // wire leave a transformation line when it is cooled and enter one when it is heated (block
   // waves: docs/ipopt.md). Wire rigs; the beam's FEM outer iterations cost too much for it.
-  if (o.one_step_outer_iterations < 0 || ((o.one_step_outer_iterations > 0 || o.one_step_from_start) &&
-                                           !(o.one_step_smoothing > 0 && o.one_step_smoothing <= 0.1))) {
-    throw std::invalid_argument("ipopt schedule: one-step model: " + std::to_string(o.one_step_outer_iterations) +
-                                " outer iterations (>= 0) and smoothing " + tr::format_number(o.one_step_smoothing) +
-                                " (in (0, 0.1] of the loop)");
-  }
   bool one_step = o.one_step_from_start && !beam;
   int outer_budget = one_step ? o.one_step_outer_iterations : o.max_outer_iterations;
   const auto start_one_step = [&] {
@@ -1112,7 +1115,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     return true;
   };
   for (int outer = 0; !nothing_to_gain; ++outer) {
-    if (outer >= outer_budget && (o.max_outer_iterations == 0 || !start_one_step())) break;
+    if (outer >= outer_budget && (o.max_outer_iterations <= 0 || !start_one_step())) break;
     if (one_step) ++res.one_step_outer_iterations;
     res.outer_iterations = outer + 1;
     current = best_current;
