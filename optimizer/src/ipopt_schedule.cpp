@@ -82,17 +82,31 @@ Dual2 soft_floor(Dual2 x, double delta) {
 }
 Dual2 soft_ceiling(Dual2 x, double delta) { return constant(1) - soft_floor(constant(1) - x, delta); }
 
+/// 2.24 solved for the loop coordinate at a fixed martensite fraction m, and for m at a fixed xi
+/// (T = double, or Dual2 for the one-step model's derivatives).
+template <class T>
+T xi_at_fixed_m(const md::CoefficientsAt<T>& c, const T& e, const T& m) {
+  return (e - c.e[0] - c.e[2] * m) / (c.e[1] + c.e[3] * m);
+}
+template <class T>
+T m_at_fixed_xi(const md::CoefficientsAt<T>& c, const T& e, const T& xi) {
+  return (e - c.e[0] - c.e[1] * xi) / (c.e[2] + c.e[3] * xi);
+}
+
 /// `at`: the material's coefficients at theta_C (2.26).
 /// `free_wire`: a free wire goes slack instead of pushing; an embedded one carries compression.
 BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::WireGeometry& g, const BranchSpec& b,
                             double e, double theta_C, bool free_wire) {
   BranchForce out;
   if (b.kind == BranchSpec::slack) return out;
+  double p = 0;  // stress, Pa
+  md::Tangent<double> t{};
   if (b.kind == BranchSpec::one_step) {
     // the return map of one sample from the previous sample's martensite fraction m_p: elastic
     // (m = m_p, 2.31) while xi stays in the loop, on the AM line (xi = 1) or the MA line (xi = 0,
     // 2.34) beyond it, elastic again past m = 0 or 1. One formula, smooth but for the ends:
-    // xi at m_p, clamped to the loop; m on that xi; xi again at that m (2.24 each time).
+    // xi at m_p, clamped to the loop; m on that xi; xi again at that m. The tangents are the
+    // stress's derivatives by strain and temperature through the whole map (forward mode).
     const double delta = b.smoothing, m_p = b.fixed;
     const Dual2 E{e, 1, 0};
     md::CoefficientsAt<Dual2> c;  // 2.26 with d/dtheta
@@ -100,34 +114,29 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
       c.e[i] = {at.e[i], 0, at.de_dtheta[i]};
       c.p[i] = {at.p[i], 0, at.dp_dtheta[i]};
     }
-    const auto xi_at = [&](Dual2 m) { return (E - c.e[0] - c.e[2] * m) / (c.e[1] + c.e[3] * m); };  // 2.24
-    const auto m_at = [&](Dual2 xi) { return (E - c.e[0] - c.e[1] * xi) / (c.e[2] + c.e[3] * xi); };  // 2.24
-    Dual2 xi = xi_at(constant(m_p));
+    Dual2 xi = xi_at_fixed_m(c, E, constant(m_p));
     if (m_p > 0) xi = soft_floor(xi, delta);    // MA can transform
     if (m_p < 1) xi = soft_ceiling(xi, delta);  // AM can transform
-    const Dual2 m = soft_ceiling(soft_floor(m_at(xi), delta), delta);
-    const Dual2 p = md::strain_stress(c, m, xi_at(m)).stress_Pa;  // 2.25
-    if (free_wire && p.v <= 0) return out;
-    const double st = std::sqrt(1 + 2 * e);
-    out.f_N = st * p.v * g.a_ref_m2;  // force_from_strain_stress
-    out.df_de_N = (p.v / st + st * p.de) * g.a_ref_m2;
-    out.df_dtheta_N_per_K = st * p.dth * g.a_ref_m2;
-    return out;
-  }
-  md::WireState<double> s;
-  s.theta_C = theta_C;
-  md::Branch br = md::Branch::elastic;
-  if (b.kind == BranchSpec::elastic) {
-    s.m = b.fixed;
-    s.xi = (e - at.e[0] - at.e[2] * s.m) / (at.e[1] + at.e[3] * s.m);  // 2.24 at fixed m
+    const Dual2 m = soft_ceiling(soft_floor(m_at_fixed_xi(c, E, xi), delta), delta);
+    const Dual2 pd = md::strain_stress(c, m, xi_at_fixed_m(c, E, m)).stress_Pa;  // 2.25
+    p = pd.v;
+    t = {pd.de, pd.dth};
   } else {
-    s.xi = b.fixed;
-    s.m = (e - at.e[0] - at.e[1] * s.xi) / (at.e[2] + at.e[3] * s.xi);  // 2.24 at fixed xi
-    br = md::Branch::am;  // either side: 2.34
+    md::WireState<double> s;
+    s.theta_C = theta_C;
+    md::Branch br = md::Branch::elastic;
+    if (b.kind == BranchSpec::elastic) {
+      s.m = b.fixed;
+      s.xi = xi_at_fixed_m(at, e, s.m);
+    } else {
+      s.xi = b.fixed;
+      s.m = m_at_fixed_xi(at, e, s.xi);
+      br = md::Branch::am;  // either side: 2.34
+    }
+    p = md::strain_stress(at, s.m, s.xi).stress_Pa;
+    t = md::tangent(at, s, br);
   }
-  const double p = md::strain_stress(at, s.m, s.xi).stress_Pa;
   if (free_wire && p <= 0) return out;  // slack: a wire cannot push
-  const md::Tangent<double> t = md::tangent(at, s, br);
   out.f_N = md::force_from_strain_stress(e, p, g);
   const md::ForceTangent<double> ft = md::force_tangent(t, e, out.f_N, g.a_ref_m2);
   out.df_de_N = ft.F_e_N;
@@ -1114,6 +1123,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     if (o.verbose) std::cerr << "ipopt: the frozen branches are stuck; the one-step model from here\n";
     return true;
   };
+  const auto branch_smoothing = [&] { return one_step ? o.one_step_smoothing : 0.0; };  // classify()
   for (int outer = 0; !nothing_to_gain; ++outer) {
     if (outer >= outer_budget && (o.max_outer_iterations <= 0 || !start_one_step())) break;
     if (one_step) ++res.one_step_outer_iterations;
@@ -1121,7 +1131,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     current = best_current;
     run = best_run;
     std::vector<std::vector<BranchSpec>> branches(n_wires);
-    for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w), one_step ? o.one_step_smoothing : 0.0);
+    for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w), branch_smoothing());
     last_branches = branches;
     std::vector<std::vector<double>> next = current;
     bool solved_all = true;
@@ -1308,7 +1318,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
     if (better) {
       const bool branches_agree = [&] {
         for (std::size_t w = 0; w < n_wires; ++w) {
-          if (!(classify(run, static_cast<int>(w), one_step ? o.one_step_smoothing : 0.0) == last_branches[w])) return false;
+          if (!(classify(run, static_cast<int>(w), branch_smoothing()) == last_branches[w])) return false;
         }
         return true;
       }();

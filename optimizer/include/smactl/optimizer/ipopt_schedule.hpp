@@ -34,7 +34,7 @@ struct IpoptOptions {
   /// spent), up to this many with the one-step model of the hysteresis (each sample's return
   /// map from the previous sample's martensite fraction: block waves, docs/ipopt.md); wire rigs.
   /// Opt-in (`--one-step-iterations`): on the tracking table it mends three block rows and spoils
-  /// one, at 2-16 times the time, and its inner solves never converge
+  /// one, at 2-25 times the time, and its inner solves never converge
   int one_step_outer_iterations = 0;
   /// the one-step model's smoothing of the loop's ends, in the loop coordinate and m (-)
   double one_step_smoothing = 3e-3;
