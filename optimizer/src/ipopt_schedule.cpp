@@ -1056,6 +1056,12 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   // (beam under an active sustained limit, 24 modes: 12.2 s CPU, AMD 5.0 s, METIS 5.9 s, same
   // schedule); the free-wire NLPs do not mind (mass 800 samples within the noise)
   app->Options()->SetIntegerValue("mumps_pivot_order", 0);
+  // Free wires: MUMPS's solves are exact to rounding, so refine only when the residual asks for it
+  // (Ipopt's default is one refinement step, a second solve, per system: about 7 % of the mass
+  // bench, docs/ipopt.md, Speed). The beam's modal NLPs keep the default: without it the infeasible
+  // request of IpoptSchedule.BeamReportsAnInfeasibleRequest ran into the iteration limit instead of
+  // being found locally infeasible.
+  if (!beam) app->Options()->SetIntegerValue("min_refinement_steps", 0);
   app->Options()->SetStringValue("jac_c_constant", "yes");
   app->Options()->SetStringValue("jac_d_constant", "yes");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw std::runtime_error("ipopt: initialisation failed");
