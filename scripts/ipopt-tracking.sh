@@ -21,6 +21,10 @@
 #     thesis OL + PI and Ipopt + PI (advised) on the 1.5 mm waves for mismatch seeds 1..N, the
 #     same schedules every time (they are made on the nominal model); a table of both RMS per seed
 #     and how often Ipopt + PI is worse. The rig files use seed 3.
+#   scripts/ipopt-tracking.sh --sensitivity [rig ...]   (default: mass; mass or bias-spring)
+#     the thermal model's error alone: the sawtooth and sinusoid at 10 s (schedules made on the
+#     nominal model) on rig copies whose only mismatch is tau and c scaled by 0.9 ... 1.1; thesis
+#     OL + PI and Ipopt + PI on the plan and on the reference (docs/ipopt.md, Why, with numbers).
 # IPOPT_FLAGS (environment): more flags for every `smactl schedule --method ipopt`, e.g.
 #   IPOPT_FLAGS="--one-step-iterations 6" (docs/ipopt.md, the one-step model).
 set -euo pipefail
@@ -30,10 +34,16 @@ smactl=${SMACTL:-build/bin/smactl}
 work=out/ipopt-tracking
 mkdir -p "$work"
 seeds=0
+sensitivity=0
 if [ "${1:-}" = --seeds ]; then
   seeds=$2
   shift 2
   [ $# -eq 0 ] && set -- differential differential-per-wire
+fi
+if [ "${1:-}" = --sensitivity ]; then
+  sensitivity=1
+  shift
+  [ $# -eq 0 ] && set -- mass
 fi
 rigs=("$@")
 [ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger finger-per-wire frame)
@@ -112,6 +122,41 @@ seed_row() {
   done
   echo "| $name | $label | $period |$cells $(awk -v a="$sum_inv" -v n="$seeds" 'BEGIN {printf "%.3f", a / n}') / $(awk -v a="$sum_ip" -v n="$seeds" 'BEGIN {printf "%.3f", a / n}') | $worse of $seeds |"
 }
+
+if [ "$sensitivity" -eq 1 ]; then
+  echo "| rig | shape | period (s) | tau scale | c scale | thesis OL + PI | Ipopt + PI on the plan | Ipopt + PI on the reference |"
+  echo "|---|---|---:|---:|---:|---:|---:|---:|"
+  for rig in "${rigs[@]}"; do
+    case $rig in
+      mass | bias-spring) ;;
+      *) echo "--sensitivity: mass or bias-spring (one lumped wire), not $rig" >&2; exit 2 ;;
+    esac
+    for shape in sawtooth sinusoid; do
+      period=10
+      b=$work/$rig-$shape-$period
+      "$smactl" trajectory --rig "$rig" --shape "$shape" --amplitude 1.5 --offset 6.0 \
+        --period "$period" --duration $((4 * period)) -o "$b-traj.csv" >/dev/null
+      "$smactl" schedule --rig "$work/rigs/$rig.yaml" --trajectory "$b-traj.csv" -o "$b-sens-inv.csv" >/dev/null
+      "$smactl" schedule --rig "$work/rigs/$rig.yaml" --method ipopt ${IPOPT_FLAGS:-} --trajectory "$b-traj.csv" \
+        -o "$b-sens-ipopt.csv" >/dev/null
+      for tau in 0.9 0.95 1.05 1.1; do
+        for c in 0.9 0.95 1.05 1.1; do
+          # the rig copy with its mismatch section replaced by the two scales alone
+          awk -v tau="$tau" -v c="$c" '/^mismatch:/ {skip = 1; print; print "  tau_scale: " tau; print "  c_scale: " c; next}
+                                       skip && /^[^ #]/ {skip = 0} !skip' "$work/rigs/$rig.yaml" > "$work/rigs/$rig-sens.yaml"
+          "$smactl" simulate --rig "$work/rigs/$rig-sens.yaml" --schedule "$b-sens-inv.csv" --controller ol+pi \
+            -o "$b-sens-inv-ol+pi.csv" >/dev/null
+          "$smactl" simulate --rig "$work/rigs/$rig-sens.yaml" --schedule "$b-sens-ipopt.csv" --pi-reference planned \
+            -o "$b-sens-plan.csv" >/dev/null
+          "$smactl" simulate --rig "$work/rigs/$rig-sens.yaml" --schedule "$b-sens-ipopt.csv" --pi-reference desired \
+            -o "$b-sens-ref.csv" >/dev/null
+          echo "| $rig | $shape | $period | $tau | $c | $(rms "$b-sens-inv-ol+pi.csv" "$period" true 1 %.3f) | $(rms "$b-sens-plan.csv" "$period" true 1 %.3f) | $(rms "$b-sens-ref.csv" "$period" true 1 %.3f) |"
+        done
+      done
+    done
+  done
+  exit 0
+fi
 
 if [ "$seeds" -gt 0 ]; then
   header="| rig | shape | period (s) |"
