@@ -30,6 +30,7 @@ struct ScheduleOptions {
   double smoothness = -1;
   int one_step_iterations = -1;
   double max_sustained_current_A = std::nan(""), sustained_window_s = std::nan("");
+  double max_current_A = std::nan(""), max_temperature_C = std::nan(""), max_heating_rate_K_per_s = std::nan("");
   bool verbose = false;
   bool fold_mismatch = false;
 };
@@ -47,6 +48,14 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     throw UserError("--method " + o.method + ": expected inverse (the thesis open loop) or ipopt");
   }
   if (o.preparation_s < 0) throw UserError("--preparation-s must be >= 0, got " + tr::format_number(o.preparation_s));
+  const bool limit_flags = !std::isnan(o.max_current_A) || !std::isnan(o.max_temperature_C) ||
+                           !std::isnan(o.max_heating_rate_K_per_s) || !std::isnan(o.max_sustained_current_A) ||
+                           !std::isnan(o.sustained_window_s);
+  if (limit_flags && o.method != "ipopt") {
+    throw UserError("--max-current-A, --max-temperature-C, --max-heating-rate-K-per-s and the sustained-current "
+                    "flags are limits of --method ipopt; the thesis open loop (--method inverse) keeps the rig "
+                    "file's current and temperature limits only (docs/ipopt.md)");
+  }
   const md::Rig rig = [&] {
     const md::Rig file_rig = md::resolve_rig(o.rig);
     if (!o.fold_mismatch) return file_rig;
@@ -71,6 +80,19 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.verbose = o.verbose;
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
     if (o.one_step_iterations >= 0) opt.one_step_outer_iterations = o.one_step_iterations;
+    // the flags may tighten the rig file's limits, not loosen them: the runtime keeps the file's
+    const auto tighter = [&](const char* flag, double v, double file_limit, const char* unit) {
+      if (!std::isnan(v) && v > file_limit) {
+        throw UserError(std::string(flag) + " " + tr::format_number(v) + " " + unit + " is above the rig file's limit " +
+                        tr::format_number(file_limit) + " " + unit + " (" + rig.source +
+                        "): the flags can only tighten the limits; the runtime keeps the file's");
+      }
+      return v;
+    };
+    opt.max_current_A = tighter("--max-current-A", o.max_current_A, rig.limits.max_current_A, "A");
+    opt.max_temperature_C = tighter("--max-temperature-C", o.max_temperature_C, rig.limits.max_temperature_C, "C");
+    opt.max_heating_rate_K_per_s = tighter("--max-heating-rate-K-per-s", o.max_heating_rate_K_per_s,
+                                           rig.limits.max_heating_rate_K_per_s, "K/s");
     opt.max_sustained_current_A = o.max_sustained_current_A;
     opt.sustained_window_s = o.sustained_window_s;
     try {
@@ -119,6 +141,13 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                               {"current_zero", ip.active_current_zero},
                               {"temperature_max", ip.active_temperature},
                               {"heating_rate", ip.active_rate}}},
+                  {"limits", {{"max_current_A", ip.limits.max_current_A},
+                              {"max_temperature_C", ip.limits.max_temperature_C},
+                              {"max_heating_rate_K_per_s", ip.limits.max_heating_rate_K_per_s},
+                              {"max_sustained_current_A", std::isfinite(ip.limits.max_sustained_current_A)
+                                                              ? nlohmann::ordered_json(ip.limits.max_sustained_current_A)
+                                                              : nlohmann::ordered_json(nullptr)},
+                              {"sustained_window_s", ip.limits.sustained_window_s}}},
                   {"max_temperature_C", ip.max_temperature_C},
                   {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
                   {"max_sustained_current_A", ip.max_sustained_current_A},
@@ -206,6 +235,14 @@ void add_schedule_commands(CLI::App& app) {
   s->add_option("--max-sustained-current-A", o->max_sustained_current_A,
                 "ipopt: limit on the channel's sustained RMS current (default: the rig's "
                 "limits.max_sustained_current_A, none if absent)")
+      ->check(CLI::PositiveNumber);
+  s->add_option("--max-current-A", o->max_current_A,
+                "ipopt: current limit of every channel, at most the rig's limits.max_current_A (default: that)")
+      ->check(CLI::PositiveNumber);
+  s->add_option("--max-temperature-C", o->max_temperature_C,
+                "ipopt: wire temperature limit, at most the rig's limits.max_temperature_C (default: that)");
+  s->add_option("--max-heating-rate-K-per-s", o->max_heating_rate_K_per_s,
+                "ipopt: heating-rate limit, at most the rig's limits.max_heating_rate_K_per_s (default: that)")
       ->check(CLI::PositiveNumber);
   s->add_option("--sustained-window-s", o->sustained_window_s,
                 "ipopt: time constant of that exponentially weighted RMS (default: the rig's, 10 s)")

@@ -5,6 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <filesystem>
+
 namespace {
 
 using smactl::cli_test::CliTest;
@@ -53,6 +56,44 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_EQ(j["ipopt"]["one_step_outer_iterations"].get<int>(), 0);  // opt-in
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
+}
+
+TEST_F(CliSchedule, IpoptTakesTighterLimitsFromFlagsAndRefusesLooserOnes) {
+  trajectory();
+  const auto s = smactl("schedule --rig mass --method ipopt --max-current-A 0.4 --max-temperature-C 60 "
+                        "--max-heating-rate-K-per-s 30 --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv") +
+                        " --json");
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const auto j = nlohmann::json::parse(s.out);
+  EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
+  EXPECT_EQ(j["ipopt"]["limits"]["max_current_A"].get<double>(), 0.4);
+  EXPECT_EQ(j["ipopt"]["limits"]["max_temperature_C"].get<double>(), 60.0);
+  EXPECT_EQ(j["ipopt"]["limits"]["max_heating_rate_K_per_s"].get<double>(), 30.0);
+  EXPECT_TRUE(j["ipopt"]["limits"]["max_sustained_current_A"].is_null());  // the mass rig has none
+  EXPECT_LE(j["max_current_A"]["wire"].get<double>(), 0.4 + 1e-12);
+  EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 60.0 + 1e-4);
+  EXPECT_LE(j["ipopt"]["max_heating_rate_K_per_s"].get<double>(), 30.0 * (1 + 1e-4));
+  const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
+  EXPECT_EQ(sched.metadata.at("max_current_A"), "0.4");
+  EXPECT_EQ(sched.metadata.at("max_temperature_C"), "60");
+  EXPECT_EQ(sched.metadata.at("max_heating_rate_K_per_s"), "30");
+  for (double I : sched.current_A[0]) EXPECT_LE(std::abs(I), 0.4 + 1e-12);
+
+  // looser than the rig file's (1 A, 100 C, 60 K/s): refused, naming the flag, value and file limit
+  const auto loose = smactl("schedule --rig mass --method ipopt --max-current-A 2 --trajectory " + qpath("t.csv") +
+                            " -o " + qpath("s2.csv"));
+  EXPECT_EQ(loose.exit_code, 1);
+  EXPECT_CONTAINS(loose.err, "--max-current-A 2 A is above the rig file's limit 1 A");
+  const auto hot = smactl("schedule --rig mass --method ipopt --max-temperature-C 120 --trajectory " + qpath("t.csv") +
+                          " -o " + qpath("s2.csv"));
+  EXPECT_EQ(hot.exit_code, 1);
+  EXPECT_CONTAINS(hot.err, "--max-temperature-C 120 C is above the rig file's limit 100 C");
+  // the thesis open loop does not take them: refused rather than ignored
+  const auto inv = smactl("schedule --rig mass --max-temperature-C 80 --trajectory " + qpath("t.csv") + " -o " +
+                          qpath("s2.csv"));
+  EXPECT_EQ(inv.exit_code, 1);
+  EXPECT_CONTAINS(inv.err, "limits of --method ipopt");
+  EXPECT_FALSE(std::filesystem::exists(path("s2.csv")));
 }
 
 TEST_F(CliSchedule, Errors) {

@@ -211,6 +211,40 @@ TEST(IpoptSchedule, TighterLimitsAreRespected) {
   EXPECT_LE(res.max_heating_rate_K_per_s, 10.0 * (1 + 1e-4));
 }
 
+TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult) {
+  const md::Rig r = model("mass");
+  const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
+  const auto peak_of = [](const std::vector<std::vector<double>>& current_A) {
+    double peak = 0;
+    for (const auto& ch : current_A) {
+      for (double I : ch) peak = std::max(peak, std::abs(I));
+    }
+    return peak;
+  };
+  const double thesis_peak_A = peak_of(inverse_schedule(r, m).schedule.current_A);
+  std::printf("[ ipopt ] thesis open loop peak %.3f A, limit 0.4 A\n", thesis_peak_A);
+  ASSERT_GT(thesis_peak_A, 0.5);  // the 0.4 A limit binds
+  IpoptOptions o;
+  o.max_outer_iterations = 3;
+  o.max_current_A = 0.4;
+  const IpoptResult res = ipopt_schedule(r, m, o);
+  EXPECT_TRUE(res.feasible);
+  EXPECT_EQ(res.limits.max_current_A, 0.4);
+  EXPECT_EQ(res.limits.max_temperature_C, r.limits.max_temperature_C);
+  EXPECT_FALSE(std::isfinite(res.limits.max_sustained_current_A));  // the mass rig has none
+  EXPECT_EQ(res.schedule.metadata.at("max_current_A"), "0.4");
+  EXPECT_LE(peak_of(res.schedule.current_A), 0.4 * (1 + 1e-12));
+  EXPECT_GT(res.active_current_max, 0);  // it binds, and is counted against 0.4 A, not the rig's 1 A
+  IpoptOptions bad = o;
+  bad.max_current_A = 0;
+  try {
+    ipopt_schedule(r, m, bad);
+    ADD_FAILURE() << "a current limit of 0 A was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("current limit 0 A"), std::string::npos) << e.what();
+  }
+}
+
 TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   // a slow sinusoid the model can follow: the result is within the LVDT resolution (6 um)
   md::Rig r = model("mass");

@@ -925,8 +925,17 @@ IpoptCheckerResult ipopt_derivative_check(const md::Rig& rig, const DesiredMotio
   return r;
 }
 
-IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, const IpoptOptions& o) {
+IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion, const IpoptOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
+  // the options' current limit stands for the rig file's everywhere below (warm start, NLP, runs)
+  md::Rig rig = rig_file;
+  if (!std::isnan(o.max_current_A)) {
+    if (!(o.max_current_A > 0) || !std::isfinite(o.max_current_A)) {
+      throw std::invalid_argument("ipopt schedule: the current limit " + tr::format_number(o.max_current_A) +
+                                  " A must be positive and finite");
+    }
+    rig.limits.max_current_A = o.max_current_A;
+  }
   if (o.one_step_outer_iterations < 0 || ((o.one_step_outer_iterations > 0 || o.one_step_from_start) &&
                                            !(o.one_step_smoothing > 0 && o.one_step_smoothing <= 0.1))) {
     throw std::invalid_argument("ipopt schedule: one-step model: " + std::to_string(o.one_step_outer_iterations) +
@@ -1438,6 +1447,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig, const DesiredMotion& motion, cons
   sched.metadata["method"] = "ipopt";
   sched.metadata["ipopt_status"] = res.ipopt_status;
   sched.metadata["feasible"] = res.feasible ? "yes" : "NO: the best schedule found breaks a limit";
+  // the limits the schedule keeps (the rig file's, or tighter ones from the options)
+  res.limits = rig.limits;
+  res.limits.max_temperature_C = lim.theta_max;
+  res.limits.max_heating_rate_K_per_s = lim.rate_max;
+  res.limits.max_sustained_current_A = lim.sustained_A < kInf ? lim.sustained_A : std::numeric_limits<double>::infinity();
+  res.limits.sustained_window_s = lim.window_s;
+  sched.metadata["max_current_A"] = tr::format_number(rig.limits.max_current_A);
+  sched.metadata["max_temperature_C"] = tr::format_number(lim.theta_max);
+  sched.metadata["max_heating_rate_K_per_s"] = tr::format_number(lim.rate_max);
   if (lim.sustained_A < kInf) {
     sched.metadata["max_sustained_current_A"] = tr::format_number(lim.sustained_A);
     sched.metadata["sustained_window_s"] = tr::format_number(lim.window_s);
