@@ -93,8 +93,16 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.max_temperature_C = tighter("--max-temperature-C", o.max_temperature_C, rig.limits.max_temperature_C, "C");
     opt.max_heating_rate_K_per_s = tighter("--max-heating-rate-K-per-s", o.max_heating_rate_K_per_s,
                                            rig.limits.max_heating_rate_K_per_s, "K/s");
-    opt.max_sustained_current_A = o.max_sustained_current_A;
-    opt.sustained_window_s = o.sustained_window_s;
+    if (!std::isnan(opt.max_temperature_C) && !(opt.max_temperature_C > rig.ambient_C)) {
+      throw UserError("--max-temperature-C " + tr::format_number(opt.max_temperature_C) +
+                      " C must be above the rig's ambient " + tr::format_number(rig.ambient_C) + " C (" + rig.source + ")");
+    }
+    opt.max_sustained_current_A = tighter("--max-sustained-current-A", o.max_sustained_current_A,
+                                          rig.limits.max_sustained_current_A, "A");
+    if (std::isfinite(rig.limits.max_sustained_current_A)) {  // a longer window lets longer bursts through
+      opt.sustained_window_s = tighter("--sustained-window-s", o.sustained_window_s, rig.limits.sustained_window_s, "s");
+    }
+    if (!std::isfinite(rig.limits.max_sustained_current_A)) opt.sustained_window_s = o.sustained_window_s;
     try {
       ip = op::ipopt_schedule(rig, motion, opt);
     } catch (const std::invalid_argument& e) {
@@ -147,7 +155,9 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                               {"max_sustained_current_A", std::isfinite(ip.limits.max_sustained_current_A)
                                                               ? nlohmann::ordered_json(ip.limits.max_sustained_current_A)
                                                               : nlohmann::ordered_json(nullptr)},
-                              {"sustained_window_s", ip.limits.sustained_window_s}}},
+                              {"sustained_window_s", std::isfinite(ip.limits.max_sustained_current_A)
+                                                         ? nlohmann::ordered_json(ip.limits.sustained_window_s)
+                                                         : nlohmann::ordered_json(nullptr)}}},
                   {"max_temperature_C", ip.max_temperature_C},
                   {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
                   {"max_sustained_current_A", ip.max_sustained_current_A},

@@ -60,39 +60,67 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
 
 TEST_F(CliSchedule, IpoptTakesTighterLimitsFromFlagsAndRefusesLooserOnes) {
   trajectory();
-  const auto s = smactl("schedule --rig mass --method ipopt --max-current-A 0.4 --max-temperature-C 60 "
-                        "--max-heating-rate-K-per-s 30 --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv") +
-                        " --json");
+  // the current: 0.4 A binds (the schedule reaches 0.97 A without it)
+  const auto s = smactl("schedule --rig mass --method ipopt --max-current-A 0.4 --trajectory " + qpath("t.csv") +
+                        " -o " + qpath("s.csv") + " --json");
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const auto j = nlohmann::json::parse(s.out);
   EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
   EXPECT_EQ(j["ipopt"]["limits"]["max_current_A"].get<double>(), 0.4);
-  EXPECT_EQ(j["ipopt"]["limits"]["max_temperature_C"].get<double>(), 60.0);
-  EXPECT_EQ(j["ipopt"]["limits"]["max_heating_rate_K_per_s"].get<double>(), 30.0);
-  EXPECT_TRUE(j["ipopt"]["limits"]["max_sustained_current_A"].is_null());  // the mass rig has none
+  EXPECT_EQ(j["ipopt"]["limits"]["max_temperature_C"].get<double>(), 100.0);  // the rig file's
+  EXPECT_TRUE(j["ipopt"]["limits"]["max_sustained_current_A"].is_null());     // the mass rig has none
+  EXPECT_TRUE(j["ipopt"]["limits"]["sustained_window_s"].is_null());
+  EXPECT_GT(j["ipopt"]["active"]["current_max"].get<int>(), 0);
   EXPECT_LE(j["max_current_A"]["wire"].get<double>(), 0.4 + 1e-12);
-  EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 60.0 + 1e-4);
-  EXPECT_LE(j["ipopt"]["max_heating_rate_K_per_s"].get<double>(), 30.0 * (1 + 1e-4));
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_current_A"), "0.4");
-  EXPECT_EQ(sched.metadata.at("max_temperature_C"), "60");
-  EXPECT_EQ(sched.metadata.at("max_heating_rate_K_per_s"), "30");
+  EXPECT_EQ(sched.metadata.at("max_temperature_C"), "100");
   for (double I : sched.current_A[0]) EXPECT_LE(std::abs(I), 0.4 + 1e-12);
 
-  // looser than the rig file's (1 A, 100 C, 60 K/s): refused, naming the flag, value and file limit
-  const auto loose = smactl("schedule --rig mass --method ipopt --max-current-A 2 --trajectory " + qpath("t.csv") +
-                            " -o " + qpath("s2.csv"));
-  EXPECT_EQ(loose.exit_code, 1);
-  EXPECT_CONTAINS(loose.err, "--max-current-A 2 A is above the rig file's limit 1 A");
-  const auto hot = smactl("schedule --rig mass --method ipopt --max-temperature-C 120 --trajectory " + qpath("t.csv") +
-                          " -o " + qpath("s2.csv"));
-  EXPECT_EQ(hot.exit_code, 1);
-  EXPECT_CONTAINS(hot.err, "--max-temperature-C 120 C is above the rig file's limit 100 C");
+  // the temperature and the heating rate: 50 C and 10 K/s both bind (57 C and 60 K/s without)
+  const auto t = smactl("schedule --rig mass --method ipopt --max-temperature-C 50 --max-heating-rate-K-per-s 10 "
+                        "--trajectory " + qpath("t.csv") + " -o " + qpath("s.csv") + " --json");
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const auto k = nlohmann::json::parse(t.out);
+  EXPECT_TRUE(k["ipopt"]["feasible"].get<bool>());
+  EXPECT_EQ(k["ipopt"]["limits"]["max_temperature_C"].get<double>(), 50.0);
+  EXPECT_EQ(k["ipopt"]["limits"]["max_heating_rate_K_per_s"].get<double>(), 10.0);
+  EXPECT_GT(k["ipopt"]["active"]["temperature_max"].get<int>(), 0);
+  EXPECT_GT(k["ipopt"]["active"]["heating_rate"].get<int>(), 0);
+  EXPECT_LE(k["ipopt"]["max_temperature_C"].get<double>(), 50.0 + 1e-4);
+  EXPECT_LE(k["ipopt"]["max_heating_rate_K_per_s"].get<double>(), 10.0 * (1 + 1e-4));
+  EXPECT_EQ(tr::read_schedule_file(path("s.csv").string()).metadata.at("max_heating_rate_K_per_s"), "10");
+
+  // looser than the rig file's (1 A, 100 C, 60 K/s; the beam's 0.7 A sustained): refused, naming
+  // the flag, the value and the file's limit; and a temperature limit at or below ambient
+  const std::string beam_traj = qpath("b.csv");
+  ASSERT_EQ(smactl("trajectory --rig beam --shape sinusoid --amplitude 0.2 --period 10 --duration 2 -o " + beam_traj)
+                .exit_code,
+            0);
+  const std::pair<std::string, std::string> refused[] = {
+      {"--rig mass --max-current-A 2 --trajectory " + qpath("t.csv"), "--max-current-A 2 A is above the rig file's limit 1 A"},
+      {"--rig mass --max-temperature-C 120 --trajectory " + qpath("t.csv"),
+       "--max-temperature-C 120 C is above the rig file's limit 100 C"},
+      {"--rig mass --max-heating-rate-K-per-s 90 --trajectory " + qpath("t.csv"),
+       "--max-heating-rate-K-per-s 90 K/s is above the rig file's limit 60 K/s"},
+      {"--rig beam --max-sustained-current-A 0.95 --trajectory " + beam_traj,
+       "--max-sustained-current-A 0.95 A is above the rig file's limit 0.7 A"},
+      {"--rig mass --max-temperature-C 20 --trajectory " + qpath("t.csv"),
+       "--max-temperature-C 20 C must be above the rig's ambient 22 C"},
+  };
+  for (const auto& [args, message] : refused) {
+    const auto r = smactl("schedule --method ipopt " + args + " -o " + qpath("s2.csv"));
+    EXPECT_EQ(r.exit_code, 1) << args;
+    EXPECT_CONTAINS(r.err, message);
+  }
   // the thesis open loop does not take them: refused rather than ignored
-  const auto inv = smactl("schedule --rig mass --max-temperature-C 80 --trajectory " + qpath("t.csv") + " -o " +
+  for (const char* flag : {"--max-current-A 0.5", "--max-temperature-C 80", "--max-heating-rate-K-per-s 30",
+                           "--max-sustained-current-A 0.5", "--sustained-window-s 5"}) {
+    const auto r = smactl(std::string("schedule --rig mass ") + flag + " --trajectory " + qpath("t.csv") + " -o " +
                           qpath("s2.csv"));
-  EXPECT_EQ(inv.exit_code, 1);
-  EXPECT_CONTAINS(inv.err, "limits of --method ipopt");
+    EXPECT_EQ(r.exit_code, 1) << flag;
+    EXPECT_CONTAINS(r.err, "limits of --method ipopt");
+  }
   EXPECT_FALSE(std::filesystem::exists(path("s2.csv")));
 }
 

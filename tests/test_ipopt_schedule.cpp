@@ -235,6 +235,10 @@ TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult
   EXPECT_EQ(res.schedule.metadata.at("max_current_A"), "0.4");
   EXPECT_LE(peak_of(res.schedule.current_A), 0.4 * (1 + 1e-12));
   EXPECT_GT(res.active_current_max, 0);  // it binds, and is counted against 0.4 A, not the rig's 1 A
+  // the warm start alone (written with no outer iteration): the thesis open loop clamped to 0.4 A
+  IpoptOptions warm_only = o;
+  warm_only.max_outer_iterations = 0;
+  EXPECT_LE(peak_of(ipopt_schedule(r, m, warm_only).schedule.current_A), 0.4 * (1 + 1e-12));
   IpoptOptions bad = o;
   bad.max_current_A = 0;
   try {

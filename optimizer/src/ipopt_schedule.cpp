@@ -1368,6 +1368,9 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   {
     md::Rig model_rig = rig;
     model_rig.mismatch = md::Mismatch{};
+    // the runtime clamps at the rig file's current limit, not at a tighter one of the options: that
+    // difference is the PI's headroom
+    model_rig.limits.max_current_A = rig_file.limits.max_current_A;
     md::VirtualRig vr(model_rig);
     const std::size_t n_out = plant->outputs().size();
     const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {
@@ -1452,7 +1455,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   res.limits.max_temperature_C = lim.theta_max;
   res.limits.max_heating_rate_K_per_s = lim.rate_max;
   res.limits.max_sustained_current_A = lim.sustained_A < kInf ? lim.sustained_A : std::numeric_limits<double>::infinity();
-  res.limits.sustained_window_s = lim.window_s;
+  res.limits.sustained_window_s = lim.sustained_A < kInf ? lim.window_s : std::numeric_limits<double>::quiet_NaN();
   sched.metadata["max_current_A"] = tr::format_number(rig.limits.max_current_A);
   sched.metadata["max_temperature_C"] = tr::format_number(lim.theta_max);
   sched.metadata["max_heating_rate_K_per_s"] = tr::format_number(lim.rate_max);

@@ -46,8 +46,8 @@ struct IpoptOptions {
   double tolerance = 1e-6;
   double acceptable_objective_change = 1e-4;
   /// current limit of every channel (A); NaN: the rig's limits.max_current_A. It replaces the
-  /// rig's for the warm start, the NLP and the closed-loop choice alike (the runtime still clamps
-  /// at the rig's)
+  /// rig's for the warm start and the NLP; the closed-loop choice runs the runtime as it will run,
+  /// clamping at the rig's (the difference is the PI's headroom)
   double max_current_A = std::numeric_limits<double>::quiet_NaN();
   /// heating-rate limit (K/s); NaN: the rig's limits.max_heating_rate_K_per_s
   double max_heating_rate_K_per_s = std::numeric_limits<double>::quiet_NaN();
@@ -77,7 +77,9 @@ struct IpoptResult {
   double inverse_rms = 0;           ///< the same for the warm start (the thesis open loop)
   int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0,
       active_sustained = 0;
-  models::Limits limits;            ///< the limits the schedule keeps (the rig's, or the options')
+  /// the limits the schedule keeps (the rig's, or the options'); without a sustained-current
+  /// limit max_sustained_current_A is infinite and sustained_window_s NaN
+  models::Limits limits;
   double max_temperature_C = 0;     ///< of the model wires over the schedule
   double max_heating_rate_K_per_s = 0;
   double max_sustained_current_A = 0;  ///< the largest sustained RMS (models::Limits) reached
