@@ -33,6 +33,7 @@ struct ScheduleOptions {
   double max_current_A = std::nan(""), max_temperature_C = std::nan(""), max_heating_rate_K_per_s = std::nan("");
   bool verbose = false;
   bool fold_mismatch = false;
+  bool closed_loop_warm_start = false;
 };
 
 op::DesiredMotion desired_motion_for(const md::Rig& rig, const tr::Trajectory& t) {
@@ -80,6 +81,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.verbose = o.verbose;
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
     if (o.one_step_iterations >= 0) opt.one_step_outer_iterations = o.one_step_iterations;
+    opt.closed_loop_warm_start = o.closed_loop_warm_start;
     // the flags may tighten the rig file's limits, not loosen them: the runtime keeps the file's
     const auto tighter = [&](const char* flag, double v, double file_limit, const char* unit) {
       if (!std::isnan(v) && v > file_limit) {
@@ -166,6 +168,8 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                                     {"model_ol_pi_rms_planned", ip.closed_loop_rms_planned},
                                     {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}},
                   {"kept_warm_start", ip.kept_warm_start},
+                  {"started_from_closed_loop", ip.started_from_closed_loop},
+                  {"closed_loop_start_rms", ip.closed_loop_start_rms},
                   {"model_ol_pi_rms_warm_start", ip.closed_loop_rms_warm_start}};
   }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
@@ -238,6 +242,9 @@ void add_schedule_commands(CLI::App& app) {
                 "ipopt: outer iterations with the one-step hysteresis model where the frozen branches are stuck "
                 "(default 0: none; docs/ipopt.md, the one-step model)")
       ->check(CLI::Range(0, 1000));
+  s->add_flag("--closed-loop-warm-start", o->closed_loop_warm_start,
+              "ipopt, wire rigs: start from the currents the runtime applies playing the thesis open loop with the PI "
+              "on the model rig, where they track better (docs/ipopt.md)");
   s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
   s->add_flag("--fold-mismatch", o->fold_mismatch,
               "Study: make the schedule for the rig's true plant (its mismatch folded into the model), to "

@@ -198,6 +198,40 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
   }
 }
 
+TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
+  // docs/ipopt.md, the closed-loop start (opt-in): the currents the runtime applies playing the
+  // thesis open loop with the PI on the model rig, replayed, track a block wave far better than
+  // the open loop, and the outer loop goes on from there. Differential pair, 1.5 mm block of 5 s.
+  const md::Rig r = model("differential");
+  trajectories::WaveParameters w;
+  w.amplitude = 1.5e-3;
+  w.offset = 3.8e-3;
+  w.period_s = 5;
+  DesiredMotion m;
+  m.time_s = trajectories::uniform_times(20, r.sample_rate_Hz);
+  m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
+  IpoptOptions from_thesis;
+  from_thesis.may_keep_warm_start = false;  // compare Ipopt's schedules, not the closed-loop choice
+  const IpoptResult a = ipopt_schedule(r, m, from_thesis);
+  IpoptOptions from_closed_loop = from_thesis;
+  from_closed_loop.closed_loop_warm_start = true;
+  const IpoptResult b = ipopt_schedule(r, m, from_closed_loop);
+  std::printf("[ ipopt ] differential, block 5 s: thesis open loop %.4f mm -> Ipopt %.4f mm (%d outer); closed-loop "
+              "start %.4f mm -> Ipopt %.4f mm (%d outer)\n",
+              a.inverse_rms, a.predicted_rms, a.outer_iterations, b.closed_loop_start_rms, b.predicted_rms,
+              b.outer_iterations);
+  EXPECT_FALSE(a.started_from_closed_loop);  // off by default
+  EXPECT_EQ(a.closed_loop_start_rms, 0.0);
+  EXPECT_TRUE(b.started_from_closed_loop);
+  EXPECT_LT(b.closed_loop_start_rms, 0.8 * a.inverse_rms);
+  EXPECT_LE(b.predicted_rms, b.closed_loop_start_rms);
+  EXPECT_LT(b.predicted_rms, 0.6 * a.predicted_rms);
+  EXPECT_TRUE(b.feasible);
+  for (double I : b.schedule.current_A[0]) EXPECT_LE(std::abs(I), r.limits.max_current_A + 1e-12);
+  EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
+  EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+}
+
 TEST(IpoptSchedule, TighterLimitsAreRespected) {
   const md::Rig r = model("mass");
   IpoptOptions o;

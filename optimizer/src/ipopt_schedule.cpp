@@ -981,13 +981,13 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // breaks a limit makes the first solve's only aim feasibility, whatever it costs in tracking.
   // Free wires: clip each sample's current to the rate and temperature limits through the exact
   // ZOH recursion 2.39 (the wire temperatures do not depend on the mechanics), then start there.
-  if (!beam && violation(run, current, dt, lim) > 0) {
+  const auto clip_to_rate_and_temperature = [&](std::vector<std::vector<double>>& cur, const ModelRun& r) {
     const std::vector<md::ChannelInfo>& chs = plant->channels();
     std::vector<double> theta(n_wires);
-    for (std::size_t w = 0; w < n_wires; ++w) theta[w] = run.temperature[w][0];
+    for (std::size_t w = 0; w < n_wires; ++w) theta[w] = r.temperature[w][0];
     for (int k = 0; k < N; ++k) {
       for (std::size_t c = 0; c < chs.size(); ++c) {
-        double& I = current[c][k];
+        double& I = cur[c][k];
         const std::vector<int>& heated = I >= 0 ? chs[c].positive_wires : chs[c].negative_wires;
         for (int w : heated) {
           const md::LumpedThermal& th = info[w].thermal;
@@ -999,7 +999,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       for (std::size_t w = 0; w < n_wires; ++w) {  // the next temperature with the clipped currents
         double u = 0;
         for (std::size_t c = 0; c < chs.size(); ++c) {
-          const double I = current[c][k];
+          const double I = cur[c][k];
           const std::vector<int>& heated = I >= 0 ? chs[c].positive_wires : chs[c].negative_wires;
           if (std::find(heated.begin(), heated.end(), static_cast<int>(w)) != heated.end()) u += I * I;
         }
@@ -1008,6 +1008,9 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         theta[w] = th.ambient_C + (theta[w] - th.ambient_C) * a + th.c_K_per_A2 * u * (1 - a);
       }
     }
+  };
+  if (!beam && violation(run, current, dt, lim) > 0) {
+    clip_to_rate_and_temperature(current, run);
     run = run_model(rig, current);
   }
   // Every rig: scale a channel whose sustained current breaks its limit down as a whole, so that
@@ -1037,6 +1040,53 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   const std::vector<std::vector<double>> warm_current = current;
   const ModelRun warm_run = run;
   const double warm_rms = best_rms, warm_max = best_max, warm_violation = best_violation;
+  // The rig the closed loops run on: the rig file's virtual rig without its mismatch (unknown
+  // here), and the runtime as it will run, clamping at the file's current limit.
+  md::Rig model_rig = rig;
+  model_rig.mismatch = md::Mismatch{};
+  model_rig.limits.max_current_A = rig_file.limits.max_current_A;
+  // One pass of iterative learning: the currents the runtime applies with the PI on the reference
+  // (the thesis's way) replayed as an open loop reproduce that closed loop's output on the model,
+  // which on block waves is far closer to the reference than the open loop's (mass block 15 s:
+  // 1.26 against 2.02 mm). Started from where the wires already follow the steps, the frozen
+  // branches see the transitions they could not reach from the open loop.
+  if (o.closed_loop_warm_start && !beam && best_violation == 0) {
+    md::VirtualRig vr(model_rig);
+    tr::Schedule s = sched;
+    s.current_A = current;
+    const rt::ClosedLoopResult r = rt::run_schedule(vr, s, rt::ControllerMode::open_loop_pi, {}, rt::PiReference::desired);
+    std::vector<std::vector<double>> replay = current;
+    const std::vector<md::ChannelInfo>& chs = plant->channels();
+    bool whole = r.log.rows.size() == static_cast<std::size_t>(N);
+    for (std::size_t c = 0; c < chs.size() && whole; ++c) {
+      const std::size_t col = r.log.column("current_" + chs[c].name + "_A");
+      for (int k = 0; k < N; ++k) replay[c][k] = r.log.rows[k][col];
+    }
+    if (whole) {
+      ModelRun replay_run = run_model(rig, replay);
+      if (violation(replay_run, replay, dt, lim) > 0) {  // the runtime limits its estimate less tightly
+        clip_to_rate_and_temperature(replay, replay_run);
+        replay_run = run_model(rig, replay);
+      }
+      double replay_rms = 0, replay_max = 0;
+      score(sched, replay_run, res.preparation_s, replay_rms, replay_max);
+      res.closed_loop_start_rms = replay_rms;
+      const double replay_violation = violation(replay_run, replay, dt, lim);
+      if (o.verbose) {
+        std::fprintf(stderr, "ipopt: closed-loop start: predicted RMS %g (thesis open loop %g), violation %g\n",
+                     replay_rms, best_rms, replay_violation);
+      }
+      if (replay_violation == 0 && replay_rms < best_rms) {
+        current = replay;
+        run = replay_run;
+        best_current = replay;
+        best_run = replay_run;
+        best_rms = replay_rms;
+        best_max = replay_max;
+        res.started_from_closed_loop = true;
+      }
+    }
+  }
   std::vector<std::vector<BranchSpec>> last_branches;
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -1366,11 +1416,6 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   //    in §3.2.1) where that tracks better in closed loop: an open-loop gain below the sensor's
   //    resolution can cost more in closed loop than it wins (the differential's sharp currents).
   {
-    md::Rig model_rig = rig;
-    model_rig.mismatch = md::Mismatch{};
-    // the runtime clamps at the rig file's current limit, not at a tighter one of the options: that
-    // difference is the PI's headroom
-    model_rig.limits.max_current_A = rig_file.limits.max_current_A;
     md::VirtualRig vr(model_rig);
     const std::size_t n_out = plant->outputs().size();
     const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {

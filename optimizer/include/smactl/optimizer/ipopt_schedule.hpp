@@ -60,6 +60,10 @@ struct IpoptOptions {
   /// write the warm start instead of Ipopt's schedule where it tracks better in closed loop on
   /// the model rig (IpoptResult::kept_warm_start); false: Ipopt's schedule, advice made all the same
   bool may_keep_warm_start = true;
+  /// wire rigs: start the outer loop from the currents the runtime applies when it plays the
+  /// thesis open loop with the PI on the reference on the model rig (one pass of iterative
+  /// learning), where that is feasible and tracks better in open loop than the open loop itself
+  bool closed_loop_warm_start = false;
   bool verbose = false;
 };
 
@@ -93,6 +97,9 @@ struct IpoptResult {
   /// The warm start is written instead of Ipopt's schedule: it tracked better in closed loop on
   /// the model rig (an open-loop gain Ipopt found did not survive the PI, the sensor, the DA).
   bool kept_warm_start = false;
+  /// the outer loop started from the closed-loop currents (IpoptOptions::closed_loop_warm_start)
+  bool started_from_closed_loop = false;
+  double closed_loop_start_rms = 0;  ///< their open-loop RMS on the model (0: not tried)
 };
 
 /// Largest relative difference between the NLP's analytic objective gradient and central finite
