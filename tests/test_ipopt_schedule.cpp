@@ -37,6 +37,18 @@ DesiredMotion sine(const md::Rig& r, double offset, double amplitude, double per
   return m;
 }
 
+/// A block wave of `amplitude` (m) about `offset` over `duration_s` at the rig's sample rate.
+DesiredMotion block(const md::Rig& r, double offset, double amplitude, double period_s, double duration_s) {
+  trajectories::WaveParameters w;
+  w.amplitude = amplitude;
+  w.offset = offset;
+  w.period_s = period_s;
+  DesiredMotion m;
+  m.time_s = trajectories::uniform_times(duration_s, r.sample_rate_Hz);
+  m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
+  return m;
+}
+
 TEST(IpoptSchedule, GradientMatchesFiniteDifferences) {
   const md::Rig r = model("mass");
   const double err = ipopt_gradient_check(r, sine(r, 6e-3, 1.5e-3, 10, 10));
@@ -154,13 +166,7 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
   // on its rejections (a sample frozen on a transformation line moves back along it when cooled);
   // the one-step model sees the wire leave the line. Bias spring, 1.5 mm block of 5 s.
   const md::Rig r = model("bias-spring");
-  trajectories::WaveParameters w;
-  w.amplitude = 1.5e-3;
-  w.offset = 6e-3;
-  w.period_s = 5;
-  DesiredMotion m;
-  m.time_s = trajectories::uniform_times(20, r.sample_rate_Hz);
-  m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
+  const DesiredMotion m = block(r, 6e-3, 1.5e-3, 5, 20);
   IpoptOptions frozen;
   frozen.may_keep_warm_start = false;  // compare Ipopt's schedules, not the closed-loop choice
   const IpoptResult a = ipopt_schedule(r, m, frozen);
@@ -203,13 +209,7 @@ TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
   // thesis open loop with the PI on the model rig, replayed, track a block wave far better than
   // the open loop, and the outer loop goes on from there. Differential pair, 1.5 mm block of 5 s.
   const md::Rig r = model("differential");
-  trajectories::WaveParameters w;
-  w.amplitude = 1.5e-3;
-  w.offset = 3.8e-3;
-  w.period_s = 5;
-  DesiredMotion m;
-  m.time_s = trajectories::uniform_times(20, r.sample_rate_Hz);
-  m.outputs_si = {trajectories::sample_values(trajectories::block(w), m.time_s)};
+  const DesiredMotion m = block(r, 3.8e-3, 1.5e-3, 5, 20);
   IpoptOptions from_thesis;
   from_thesis.may_keep_warm_start = false;  // compare Ipopt's schedules, not the closed-loop choice
   const IpoptResult a = ipopt_schedule(r, m, from_thesis);
