@@ -82,6 +82,12 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
     if (o.one_step_iterations >= 0) opt.one_step_outer_iterations = o.one_step_iterations;
     opt.closed_loop_warm_start = o.closed_loop_warm_start;
+    if ((rig.type == md::RigType::beam || rig.type == md::RigType::frame) &&
+        (o.one_step_iterations > 0 || o.closed_loop_warm_start)) {
+      throw UserError(std::string(o.closed_loop_warm_start ? "--closed-loop-warm-start" : "--one-step-iterations") +
+                      ": wire rigs only (mass, bias spring, differential, finger); rig '" + rig.name + "' is a " +
+                      md::to_string(rig.type) + " with embedded wires");
+    }
     // the flags may tighten the rig file's limits, not loosen them: the runtime keeps the file's
     const auto tighter = [&](const char* flag, double v, double file_limit, const char* unit) {
       if (!std::isnan(v) && v > file_limit) {

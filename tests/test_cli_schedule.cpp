@@ -142,6 +142,13 @@ TEST_F(CliSchedule, Errors) {
                          " -o " + qpath("s.csv"));
   EXPECT_EQ(os.exit_code, 2);
   EXPECT_CONTAINS(os.err, "--one-step-iterations: Value -2 not in range 0 to 1000");
+  // the wire rigs' hysteresis options on a beam: refused, not silently ignored
+  for (const char* flag : {"--one-step-iterations 3", "--closed-loop-warm-start"}) {
+    const auto wb = smactl(std::string("schedule --rig beam --method ipopt ") + flag + " --trajectory " + qpath("b.csv") +
+                           " -o " + qpath("s.csv"));
+    EXPECT_EQ(wb.exit_code, 1) << flag;
+    EXPECT_CONTAINS(wb.err, "wire rigs only");
+  }
 }
 
 TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
