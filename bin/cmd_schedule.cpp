@@ -52,6 +52,10 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   const bool limit_flags = !std::isnan(o.max_current_A) || !std::isnan(o.max_temperature_C) ||
                            !std::isnan(o.max_heating_rate_K_per_s) || !std::isnan(o.max_sustained_current_A) ||
                            !std::isnan(o.sustained_window_s);
+  if (o.method != "ipopt" && (o.smoothness >= 0 || o.one_step_iterations >= 0 || o.closed_loop_warm_start)) {
+    throw UserError("--smoothness, --one-step-iterations and --closed-loop-warm-start are options of --method ipopt, "
+                    "not of the thesis open loop (--method inverse)");
+  }
   if (limit_flags && o.method != "ipopt") {
     throw UserError("--max-current-A, --max-temperature-C, --max-heating-rate-K-per-s and the sustained-current "
                     "flags are limits of --method ipopt; the thesis open loop (--method inverse) keeps the rig "
@@ -84,7 +88,10 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     opt.closed_loop_warm_start = o.closed_loop_warm_start;
     if ((rig.type == md::RigType::beam || rig.type == md::RigType::frame) &&
         (o.one_step_iterations > 0 || o.closed_loop_warm_start)) {
-      throw UserError(std::string(o.closed_loop_warm_start ? "--closed-loop-warm-start" : "--one-step-iterations") +
+      const std::string flags = o.closed_loop_warm_start && o.one_step_iterations > 0
+                                    ? "--one-step-iterations and --closed-loop-warm-start"
+                                    : (o.closed_loop_warm_start ? "--closed-loop-warm-start" : "--one-step-iterations");
+      throw UserError(flags +
                       ": wire rigs only (mass, bias spring, differential, finger); rig '" + rig.name + "' is a " +
                       md::to_string(rig.type) + " with embedded wires");
     }

@@ -54,6 +54,8 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_LE(j["ipopt"]["predicted_rms"].get<double>(), j["ipopt"]["inverse_model_rms"].get<double>());
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 100.0);
   EXPECT_EQ(j["ipopt"]["one_step_outer_iterations"].get<int>(), 0);  // opt-in
+  EXPECT_FALSE(j["ipopt"]["started_from_closed_loop"].get<bool>());   // opt-in
+  EXPECT_EQ(j["ipopt"]["closed_loop_start_rms"].get<double>(), 0.0);
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
 }
@@ -143,11 +145,15 @@ TEST_F(CliSchedule, Errors) {
   EXPECT_EQ(os.exit_code, 2);
   EXPECT_CONTAINS(os.err, "--one-step-iterations: Value -2 not in range 0 to 1000");
   // the wire rigs' hysteresis options on a beam: refused, not silently ignored
-  for (const char* flag : {"--one-step-iterations 3", "--closed-loop-warm-start"}) {
-    const auto wb = smactl(std::string("schedule --rig beam --method ipopt ") + flag + " --trajectory " + qpath("b.csv") +
-                           " -o " + qpath("s.csv"));
+  for (const std::string flag : {"--one-step-iterations 3", "--closed-loop-warm-start"}) {
+    const auto wb = smactl("schedule --rig beam --method ipopt " + flag + " --trajectory " + qpath("b.csv") + " -o " +
+                           qpath("s.csv"));
     EXPECT_EQ(wb.exit_code, 1) << flag;
-    EXPECT_CONTAINS(wb.err, "wire rigs only");
+    EXPECT_CONTAINS(wb.err, flag.substr(0, flag.find(' ')) + ": wire rigs only");
+    // and Ipopt's options with the thesis open loop
+    const auto wi = smactl("schedule --rig mass " + flag + " --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv"));
+    EXPECT_EQ(wi.exit_code, 1) << flag;
+    EXPECT_CONTAINS(wi.err, "are options of --method ipopt");
   }
 }
 

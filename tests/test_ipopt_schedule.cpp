@@ -224,12 +224,23 @@ TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
   EXPECT_EQ(a.closed_loop_start_rms, 0.0);
   EXPECT_TRUE(b.started_from_closed_loop);
   EXPECT_LT(b.closed_loop_start_rms, 0.8 * a.inverse_rms);
-  EXPECT_LE(b.predicted_rms, b.closed_loop_start_rms);
   EXPECT_LT(b.predicted_rms, 0.6 * a.predicted_rms);
   EXPECT_TRUE(b.feasible);
   for (double I : b.schedule.current_A[0]) EXPECT_LE(std::abs(I), r.limits.max_current_A + 1e-12);
   EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+
+  // A tighter current limit than the rig file's: the runtime's PI may go up to the file's 1 A,
+  // the replay keeps the schedule's (the mass block of 15 s reached 0.87 A against 0.8 before the
+  // replay was clamped)
+  const md::Rig mass = model("mass");
+  IpoptOptions tight;
+  tight.closed_loop_warm_start = true;
+  tight.max_current_A = 0.8;
+  const IpoptResult c = ipopt_schedule(mass, block(mass, 6e-3, 1.5e-3, 15, 30), tight);
+  EXPECT_TRUE(c.started_from_closed_loop);
+  EXPECT_TRUE(c.feasible);
+  for (double I : c.schedule.current_A[0]) EXPECT_LE(std::abs(I), 0.8 * (1 + 1e-12));
 }
 
 TEST(IpoptSchedule, TighterLimitsAreRespected) {

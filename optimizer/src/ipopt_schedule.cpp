@@ -764,11 +764,11 @@ std::vector<BranchSpec> classify(const ModelRun& run, int wire, double one_step_
 }
 
 struct LimitSet {
-  double theta_max = 100, rate_max = 50, sustained_A = kInf, window_s = 10;
+  double current_A = 1, theta_max = 100, rate_max = 50, sustained_A = kInf, window_s = 10;
 };
 
-/// How far a model run exceeds the limits (0: feasible): temperature (K), heating rate (K/s)
-/// and sustained current (A, times 100 so that 10 mA weighs like 1 K) beyond theirs.
+/// How far a model run exceeds the limits (0: feasible): temperature (K), heating rate (K/s),
+/// current and sustained current (A, times 100 so that 10 mA weighs like 1 K) beyond theirs.
 double violation(const ModelRun& run, const std::vector<std::vector<double>>& current, double dt,
                  const LimitSet& L) {
   double v = 0;
@@ -778,8 +778,9 @@ double violation(const ModelRun& run, const std::vector<std::vector<double>>& cu
       if (k > 0) v = std::max(v, (T[k] - T[k - 1]) / dt - L.rate_max * (1 + 1e-6));
     }
   }
-  if (L.sustained_A < kInf) {
-    for (const auto& c : current) {
+  for (const auto& c : current) {
+    for (double I : c) v = std::max(v, 100 * (std::abs(I) - L.current_A * (1 + 1e-9)));
+    if (L.sustained_A < kInf) {
       v = std::max(v, 100 * (sustained_current_A(c, dt, L.window_s) - L.sustained_A * (1 + 1e-6)));
     }
   }
@@ -955,6 +956,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   const std::vector<md::FreeWireInfo> info = beam ? std::vector<md::FreeWireInfo>{} : md::free_wires(*plant);
   const std::size_t n_wires = plant->wire_names().size();
   LimitSet lim;
+  lim.current_A = rig.limits.max_current_A;
   lim.theta_max = std::isnan(o.max_temperature_C) ? rig.limits.max_temperature_C : o.max_temperature_C;
   lim.rate_max = std::isnan(o.max_heating_rate_K_per_s) ? rig.limits.max_heating_rate_K_per_s : o.max_heating_rate_K_per_s;
   lim.sustained_A = std::isnan(o.max_sustained_current_A) ? rig.limits.max_sustained_current_A : o.max_sustained_current_A;
@@ -1060,7 +1062,10 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     bool whole = r.log.rows.size() == static_cast<std::size_t>(N);
     for (std::size_t c = 0; c < chs.size() && whole; ++c) {
       const std::size_t col = r.log.column("current_" + chs[c].name + "_A");
-      for (int k = 0; k < N; ++k) replay[c][k] = r.log.rows[k][col];
+      // the runtime clamps at the rig file's limit; the schedule keeps a tighter one of the options
+      for (int k = 0; k < N; ++k) {
+        replay[c][k] = std::clamp(r.log.rows[k][col], -rig.limits.max_current_A, rig.limits.max_current_A);
+      }
     }
     if (whole) {
       ModelRun replay_run = run_model(rig, replay);
