@@ -114,10 +114,11 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     }
     opt.max_sustained_current_A = tighter("--max-sustained-current-A", o.max_sustained_current_A,
                                           rig.limits.max_sustained_current_A, "A");
-    if (std::isfinite(rig.limits.max_sustained_current_A)) {  // a longer window lets longer bursts through
-      opt.sustained_window_s = tighter("--sustained-window-s", o.sustained_window_s, rig.limits.sustained_window_s, "s");
-    }
-    if (!std::isfinite(rig.limits.max_sustained_current_A)) opt.sustained_window_s = o.sustained_window_s;
+    // where the file sets a sustained limit a longer window would let longer bursts through
+    opt.sustained_window_s =
+        std::isfinite(rig.limits.max_sustained_current_A)
+            ? tighter("--sustained-window-s", o.sustained_window_s, rig.limits.sustained_window_s, "s")
+            : o.sustained_window_s;
     try {
       ip = op::ipopt_schedule(rig, motion, opt);
     } catch (const std::invalid_argument& e) {

@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 namespace smactl::optimizer {
 namespace {
@@ -35,6 +37,25 @@ DesiredMotion sine(const md::Rig& r, double offset, double amplitude, double per
     m.outputs_si[0].push_back(offset + amplitude * std::sin(2 * M_PI * k * dt / period_s));
   }
   return m;
+}
+
+/// The largest |I| (A) over every channel and sample.
+double peak_current_A(const std::vector<std::vector<double>>& current_A) {
+  double peak = 0;
+  for (const auto& ch : current_A) {
+    for (double I : ch) peak = std::max(peak, std::abs(I));
+  }
+  return peak;
+}
+
+/// ipopt_schedule refuses the options with an invalid_argument whose message contains `message`.
+void expect_refused(const md::Rig& r, const DesiredMotion& m, const IpoptOptions& o, const std::string& message) {
+  try {
+    ipopt_schedule(r, m, o);
+    ADD_FAILURE() << "accepted; expected a refusal naming: " << message;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
 }
 
 /// A block wave of `amplitude` (m) about `offset` over `duration_s` at the rig's sample rate.
@@ -196,12 +217,7 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
   EXPECT_EQ(c.one_step_outer_iterations, 1);
   IpoptOptions bad = one_step;
   bad.one_step_smoothing = 0;
-  try {
-    ipopt_schedule(r, m, bad);
-    ADD_FAILURE() << "a smoothing of 0 was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("smoothing 0 (in (0, 0.1] of the loop)"), std::string::npos) << e.what();
-  }
+  expect_refused(r, m, bad, "smoothing 0 (in (0, 0.1] of the loop)");
 }
 
 TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
@@ -226,7 +242,7 @@ TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
   EXPECT_LT(b.closed_loop_start_rms, 0.8 * a.inverse_rms);
   EXPECT_LT(b.predicted_rms, 0.6 * a.predicted_rms);
   EXPECT_TRUE(b.feasible);
-  for (double I : b.schedule.current_A[0]) EXPECT_LE(std::abs(I), r.limits.max_current_A + 1e-12);
+  EXPECT_LE(peak_current_A(b.schedule.current_A), r.limits.max_current_A + 1e-12);
   EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
 
@@ -240,7 +256,7 @@ TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
   const IpoptResult c = ipopt_schedule(mass, block(mass, 6e-3, 1.5e-3, 15, 30), tight);
   EXPECT_TRUE(c.started_from_closed_loop);
   EXPECT_TRUE(c.feasible);
-  for (double I : c.schedule.current_A[0]) EXPECT_LE(std::abs(I), 0.8 * (1 + 1e-12));
+  EXPECT_LE(peak_current_A(c.schedule.current_A), 0.8 * (1 + 1e-12));
 }
 
 TEST(IpoptSchedule, TighterLimitsAreRespected) {
@@ -259,14 +275,7 @@ TEST(IpoptSchedule, TighterLimitsAreRespected) {
 TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult) {
   const md::Rig r = model("mass");
   const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
-  const auto peak_of = [](const std::vector<std::vector<double>>& current_A) {
-    double peak = 0;
-    for (const auto& ch : current_A) {
-      for (double I : ch) peak = std::max(peak, std::abs(I));
-    }
-    return peak;
-  };
-  const double thesis_peak_A = peak_of(inverse_schedule(r, m).schedule.current_A);
+  const double thesis_peak_A = peak_current_A(inverse_schedule(r, m).schedule.current_A);
   std::printf("[ ipopt ] thesis open loop peak %.3f A, limit 0.4 A\n", thesis_peak_A);
   ASSERT_GT(thesis_peak_A, 0.5);  // the 0.4 A limit binds
   IpoptOptions o;
@@ -278,20 +287,15 @@ TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult
   EXPECT_EQ(res.limits.max_temperature_C, r.limits.max_temperature_C);
   EXPECT_FALSE(std::isfinite(res.limits.max_sustained_current_A));  // the mass rig has none
   EXPECT_EQ(res.schedule.metadata.at("max_current_A"), "0.4");
-  EXPECT_LE(peak_of(res.schedule.current_A), 0.4 * (1 + 1e-12));
+  EXPECT_LE(peak_current_A(res.schedule.current_A), 0.4 * (1 + 1e-12));
   EXPECT_GT(res.active_current_max, 0);  // it binds, and is counted against 0.4 A, not the rig's 1 A
   // the warm start alone (written with no outer iteration): the thesis open loop clamped to 0.4 A
   IpoptOptions warm_only = o;
   warm_only.max_outer_iterations = 0;
-  EXPECT_LE(peak_of(ipopt_schedule(r, m, warm_only).schedule.current_A), 0.4 * (1 + 1e-12));
+  EXPECT_LE(peak_current_A(ipopt_schedule(r, m, warm_only).schedule.current_A), 0.4 * (1 + 1e-12));
   IpoptOptions bad = o;
   bad.max_current_A = 0;
-  try {
-    ipopt_schedule(r, m, bad);
-    ADD_FAILURE() << "a current limit of 0 A was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("current limit 0 A"), std::string::npos) << e.what();
-  }
+  expect_refused(r, m, bad, "current limit 0 A");
 }
 
 TEST(IpoptSchedule, FollowsAFollowableTrajectory) {

@@ -1047,16 +1047,18 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   md::Rig model_rig = rig;
   model_rig.mismatch = md::Mismatch{};
   model_rig.limits.max_current_A = rig_file.limits.max_current_A;
+  md::VirtualRig model_vr(model_rig);  // reset before every run
   // One pass of iterative learning: the currents the runtime applies with the PI on the reference
   // (the thesis's way) replayed as an open loop reproduce that closed loop's output on the model,
   // which on block waves is far closer to the reference than the open loop's (mass block 15 s:
   // 1.26 against 2.02 mm). Started from where the wires already follow the steps, the frozen
   // branches see the transitions they could not reach from the open loop.
   if (o.closed_loop_warm_start && !beam && best_violation == 0) {
-    md::VirtualRig vr(model_rig);
     tr::Schedule s = sched;
     s.current_A = current;
-    const rt::ClosedLoopResult r = rt::run_schedule(vr, s, rt::ControllerMode::open_loop_pi, {}, rt::PiReference::desired);
+    model_vr.reset();
+    const rt::ClosedLoopResult r =
+        rt::run_schedule(model_vr, s, rt::ControllerMode::open_loop_pi, {}, rt::PiReference::desired);
     std::vector<std::vector<double>> replay = current;
     const std::vector<md::ChannelInfo>& chs = plant->channels();
     bool whole = r.log.rows.size() == static_cast<std::size_t>(N);
@@ -1069,14 +1071,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     }
     if (whole) {
       ModelRun replay_run = run_model(rig, replay);
-      if (violation(replay_run, replay, dt, lim) > 0) {  // the runtime limits its estimate less tightly
+      double replay_violation = violation(replay_run, replay, dt, lim);
+      if (replay_violation > 0) {  // the runtime limits its estimate less tightly
         clip_to_rate_and_temperature(replay, replay_run);
         replay_run = run_model(rig, replay);
+        replay_violation = violation(replay_run, replay, dt, lim);
       }
       double replay_rms = 0, replay_max = 0;
       score(sched, replay_run, res.preparation_s, replay_rms, replay_max);
       res.closed_loop_start_rms = replay_rms;
-      const double replay_violation = violation(replay_run, replay, dt, lim);
       if (o.verbose) {
         std::fprintf(stderr, "ipopt: closed-loop start: predicted RMS %g (thesis open loop %g), violation %g\n",
                      replay_rms, best_rms, replay_violation);
@@ -1421,7 +1424,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   //    in §3.2.1) where that tracks better in closed loop: an open-loop gain below the sensor's
   //    resolution can cost more in closed loop than it wins (the differential's sharp currents).
   {
-    md::VirtualRig vr(model_rig);
+    md::VirtualRig& vr = model_vr;
     const std::size_t n_out = plant->outputs().size();
     const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {
       tr::Schedule s = sched;
