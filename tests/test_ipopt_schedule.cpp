@@ -48,6 +48,14 @@ double peak_current_A(const std::vector<std::vector<double>>& current_A) {
   return peak;
 }
 
+/// Every current within the rig's limit, and the model wires within its temperature and rate limits.
+void expect_within_rig_limits(const md::Rig& r, const IpoptResult& res) {
+  EXPECT_TRUE(res.feasible);
+  EXPECT_LE(peak_current_A(res.schedule.current_A), r.limits.max_current_A + 1e-12);
+  EXPECT_LE(res.max_temperature_C, r.limits.max_temperature_C + 1e-6);
+  EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+}
+
 /// ipopt_schedule refuses the options with an invalid_argument whose message contains `message`.
 void expect_refused(const md::Rig& r, const DesiredMotion& m, const IpoptOptions& o, const std::string& message) {
   try {
@@ -200,14 +208,9 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
               b.outer_iterations - b.one_step_outer_iterations, b.one_step_outer_iterations, b.wall_s);
   EXPECT_EQ(a.one_step_outer_iterations, 0);  // off by default
   EXPECT_GT(b.one_step_outer_iterations, 0);
-  EXPECT_TRUE(b.feasible);
   EXPECT_LT(b.predicted_rms, a.predicted_rms);
-  for (double I : b.schedule.current_A[0]) {
-    EXPECT_GE(I, 0.0);
-    EXPECT_LE(I, r.limits.max_current_A + 1e-12);
-  }
-  EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
-  EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  for (double I : b.schedule.current_A[0]) EXPECT_GE(I, 0.0);  // one wire: no negative current
+  expect_within_rig_limits(r, b);
   // one_step_from_start (the derivative checks' NLPs) is honoured: one outer iteration, one-step
   IpoptOptions first = frozen;
   first.one_step_from_start = true;
@@ -241,10 +244,7 @@ TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
   EXPECT_TRUE(b.started_from_closed_loop);
   EXPECT_LT(b.closed_loop_start_rms, 0.8 * a.inverse_rms);
   EXPECT_LT(b.predicted_rms, 0.6 * a.predicted_rms);
-  EXPECT_TRUE(b.feasible);
-  EXPECT_LE(peak_current_A(b.schedule.current_A), r.limits.max_current_A + 1e-12);
-  EXPECT_LE(b.max_temperature_C, r.limits.max_temperature_C + 1e-6);
-  EXPECT_LE(b.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  expect_within_rig_limits(r, b);
 
   // A tighter current limit than the rig file's: the runtime's PI may go up to the file's 1 A,
   // the replay keeps the schedule's (the mass block of 15 s reached 0.87 A against 0.8 before the
