@@ -157,6 +157,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                   {"outer_iterations", ip.outer_iterations},
                   {"one_step_outer_iterations", ip.one_step_outer_iterations},
                   {"iterations", ip.ipopt_iterations},
+                  {"linear_solver", ip.linear_solver},
                   {"wall_s", ip.wall_s},
                   {"predicted_rms", ip.predicted_rms},
                   {"predicted_max_abs", ip.predicted_max_abs},
@@ -217,7 +218,8 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   if (ipopt) {
     if (!ip.feasible) std::cout << "  WARNING: no schedule found that keeps every limit; the best one is written, marked feasible: NO\n";
     std::cout << "  ipopt: " << ip.ipopt_status << (ip.converged ? " (converged)" : " (NOT converged: best schedule found)")
-              << ", " << ip.outer_iterations << " outer / " << ip.ipopt_iterations << " Ipopt iterations, "
+              << ", " << ip.outer_iterations << " outer / " << ip.ipopt_iterations << " Ipopt iterations ("
+              << ip.linear_solver << "), "
               << ip.wall_s << " s; predicted RMS " << ip.predicted_rms << " (thesis open loop " << ip.inverse_rms
               << "), max " << ip.predicted_max_abs << "\n";
     std::cout << "  PI reference advised: " << ip.pi_reference << " (ol+pi on the model rig: RMS "

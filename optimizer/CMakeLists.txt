@@ -6,3 +6,18 @@ target_include_directories(smactl_optimizer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 # pi_tuning.hpp uses its ControllerMode, hence PUBLIC.
 target_link_libraries(smactl_optimizer PUBLIC smactl::trajectories smactl::runtime_sim
   PRIVATE NLopt::nlopt PkgConfig::IPOPT)
+
+# The LDL^T solver Ipopt loads through its Pardiso interface (kkt_ldl.cpp): a shared library
+# named libpardiso.so, because Ipopt 3.11's loader dlopen()s that name (which finds this library,
+# already loaded by the optimizer, by its soname).
+add_library(smactl_kkt_ldl SHARED src/kkt_ldl.cpp)
+add_library(smactl::kkt_ldl ALIAS smactl_kkt_ldl)
+set_target_properties(smactl_kkt_ldl PROPERTIES OUTPUT_NAME pardiso)
+target_include_directories(smactl_kkt_ldl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_options(smactl_kkt_ldl PRIVATE -Wl,--no-undefined)
+find_path(SUITESPARSE_LDL_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(SUITESPARSE_LDL_LIBRARY ldl REQUIRED)
+find_library(SUITESPARSE_AMD_LIBRARY amd REQUIRED)
+target_include_directories(smactl_kkt_ldl PRIVATE ${SUITESPARSE_LDL_INCLUDE_DIR})
+target_link_libraries(smactl_kkt_ldl PRIVATE ${SUITESPARSE_LDL_LIBRARY} ${SUITESPARSE_AMD_LIBRARY})
+target_link_libraries(smactl_optimizer PRIVATE smactl_kkt_ldl ${CMAKE_DL_LIBS})

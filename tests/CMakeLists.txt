@@ -8,6 +8,7 @@ add_executable(smactl_tests
   test_rig.cpp
   test_inverse_model.cpp
   test_ipopt_schedule.cpp
+  test_kkt_ldl.cpp
   test_trajectory.cpp
   test_linear_models.cpp
   test_pi_tuning.cpp
@@ -17,7 +18,7 @@ add_executable(smactl_tests
 # Ceres only for ceres::Jet (derivatives through the templated model).
 target_link_libraries(smactl_tests PRIVATE smactl::models smactl::trajectories smactl::optimizer
   smactl::runtime smactl::runtime_sim Ceres::ceres GTest::gtest_main)
-target_link_libraries(smactl_tests PRIVATE smactl::identify)
+target_link_libraries(smactl_tests PRIVATE smactl::identify smactl::kkt_ldl)
 target_compile_definitions(smactl_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_tests DISCOVERY_TIMEOUT 60)
 

@@ -56,6 +56,7 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_EQ(j["ipopt"]["one_step_outer_iterations"].get<int>(), 0);  // opt-in
   EXPECT_FALSE(j["ipopt"]["started_from_closed_loop"].get<bool>());   // opt-in
   EXPECT_EQ(j["ipopt"]["closed_loop_start_rms"].get<double>(), 0.0);
+  EXPECT_EQ(j["ipopt"]["linear_solver"], "ldl");  // the wire rigs' (docs/ipopt.md, Speed)
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
 }
@@ -168,6 +169,7 @@ TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
   EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
   EXPECT_LE(j["ipopt"]["max_sustained_current_A"].get<double>(), 0.7 * (1 + 1e-6));
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 90.0);  // examples/rigs/beam.yaml
+  EXPECT_EQ(j["ipopt"]["linear_solver"], "mumps");  // the beams' (docs/ipopt.md, Speed)
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
 }

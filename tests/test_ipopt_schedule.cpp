@@ -4,6 +4,7 @@
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
+#include <smactl/optimizer/kkt_ldl.hpp>
 #include <smactl/trajectories/trajectory.hpp>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -117,6 +119,38 @@ TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
   }
   EXPECT_LE(res.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+}
+
+TEST(IpoptSchedule, TheLdlSolverGivesMumpsResultsAndAFailedSolveIsSolvedAgainWithMumps) {
+  // docs/ipopt.md, Speed: the wire rigs' default linear solver is kkt_ldl.cpp's LDL^T
+  const md::Rig r = model("mass");
+  const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
+  IpoptOptions o;
+  o.max_outer_iterations = 3;
+  const IpoptResult ldl = ipopt_schedule(r, m, o);
+  ASSERT_EQ(setenv("SMACTL_IPOPT_LINEAR_SOLVER", "mumps", 1), 0);
+  const IpoptResult mumps = ipopt_schedule(r, m, o);
+  ASSERT_EQ(unsetenv("SMACTL_IPOPT_LINEAR_SOLVER"), 0);
+  // every factorisation fails (Ipopt's own recovery retries a few, perturbed)
+  smactl_kkt_ldl_inject_failures(1000000);
+  const IpoptResult fallback = ipopt_schedule(r, m, o);
+  smactl_kkt_ldl_inject_failures(0);
+  std::printf("[ ipopt ] mass, sinusoid 10 s, %d outer: LDL %.9f mm (%d iterations), MUMPS %.9f mm (%d), "
+              "after a failed LDL solve %.9f mm (%s)\n",
+              ldl.outer_iterations, ldl.predicted_rms, ldl.ipopt_iterations, mumps.predicted_rms,
+              mumps.ipopt_iterations, fallback.predicted_rms, fallback.linear_solver.c_str());
+  EXPECT_EQ(ldl.linear_solver, "ldl");
+  EXPECT_EQ(mumps.linear_solver, "mumps");
+  EXPECT_TRUE(ldl.feasible);
+  EXPECT_GT(ldl.ipopt_iterations, 3 * 5);  // solved, not skipped
+  // the same iterates: the same schedule to the solvers' rounding
+  EXPECT_EQ(ldl.ipopt_iterations, mumps.ipopt_iterations);
+  EXPECT_NEAR(ldl.predicted_rms, mumps.predicted_rms, 1e-6 * mumps.predicted_rms);
+  // the failed solve is made again with MUMPS, and MUMPS goes on: MUMPS's schedule exactly
+  EXPECT_EQ(fallback.linear_solver.rfind("ldl, then mumps (", 0), 0u) << fallback.linear_solver;
+  EXPECT_TRUE(fallback.feasible);
+  EXPECT_DOUBLE_EQ(fallback.predicted_rms, mumps.predicted_rms);
+  EXPECT_EQ(fallback.schedule.current_A, mumps.schedule.current_A);
 }
 
 TEST(IpoptSchedule, AdvisesThePiReferenceThatTracksBetterOnTheModelRig) {

@@ -2,6 +2,7 @@
 #include <smactl/models/plant.hpp>
 #include <smactl/models/virtual_rig.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
+#include <smactl/optimizer/kkt_ldl.hpp>
 #include <smactl/runtime/closed_loop.hpp>
 #include <smactl/trajectories/csv.hpp>
 
@@ -10,6 +11,8 @@
 #include <IpIpoptApplication.hpp>
 #include <IpJournalist.hpp>
 #include <IpTNLP.hpp>
+#include <PardisoLoader.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cassert>
@@ -19,6 +22,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -714,6 +718,35 @@ struct ModelRun {
   std::vector<std::vector<double>> temperature;         ///< [wire][k]
 };
 
+/// Hands kkt_ldl.cpp's library to Ipopt's Pardiso loader, once; false (with the reason in `why`)
+/// where that fails, and the caller keeps MUMPS.
+bool load_kkt_ldl(std::string& why) {
+  static std::once_flag once;
+  static bool loaded = false;
+  static std::string reason;
+  std::call_once(once, [] {
+    Dl_info info{};
+    if (smactl_kkt_ldl_marker() != 1 || dladdr(reinterpret_cast<void*>(&smactl_kkt_ldl_marker), &info) == 0 ||
+        info.dli_fname == nullptr) {
+      reason = "the LDL library's file was not found";
+      return;
+    }
+    char msg[512] = "";
+    loaded = LSL_isPardisoLoaded() || LSL_loadPardisoLib(info.dli_fname, msg, sizeof msg) == 0;
+    if (!loaded) reason = std::string("Ipopt's loader refused ") + info.dli_fname + ": " + msg;
+  });
+  why = reason;
+  return loaded;
+}
+
+/// Ipopt statuses that a failing linear solver causes (a re-solve with MUMPS may mend them):
+/// where every factorisation fails, Ipopt tries its restoration phase and ends in its failure.
+bool linear_algebra_failure(const std::string& status) {
+  return status == "Restoration_Failure" || status == "Error_In_Step_Computation" ||
+         status == "Invalid_Number_Detected" || status == "Internal_Error" || status == "Unassigned" ||
+         status == "not solved";
+}
+
 ModelRun run_model(const md::Rig& rig, const std::vector<std::vector<double>>& current) {
   const auto plant = md::make_plant(rig, false);
   const std::size_t n_out = plant->outputs().size(), n_w = plant->wire_names().size();
@@ -1108,7 +1141,31 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     app->Options()->SetIntegerValue("print_level", std::atoi(pl));
   }
   if (std::getenv("SMACTL_IPOPT_LBFGS")) app->Options()->SetStringValue("hessian_approximation", "limited-memory");
-  if (const char* ls = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) app->Options()->SetStringValue("linear_solver", ls);
+  // The linear solver: on the free wires' banded KKT systems kkt_ldl.cpp's LDL^T (through Ipopt's
+  // Pardiso interface), about twice as fast as MUMPS with the same iterates (docs/ipopt.md, Speed).
+  // The beam's modal NLPs keep MUMPS: their mode states have no diagonal (no bound, no Hessian),
+  // which the LDL^T's order cannot tell from multipliers, so it meets zero pivots and 10 times the
+  // fill (IpoptSchedule.BeamKeepsEveryLimitIncludingTheSustainedCurrent: 13 perturbed retries,
+  // 2.2 s CPU against MUMPS's 1.1 s, the same schedule). SMACTL_IPOPT_LINEAR_SOLVER (ldl, mumps)
+  // overrides the choice, for comparisons.
+  res.linear_solver = beam ? "mumps" : "ldl";
+  if (const char* ls = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) {
+    if (std::string(ls) != "ldl" && std::string(ls) != "mumps") {
+      throw std::invalid_argument("SMACTL_IPOPT_LINEAR_SOLVER: '" + std::string(ls) + "' is neither ldl nor mumps");
+    }
+    res.linear_solver = ls;
+  }
+  if (res.linear_solver == "ldl") {
+    std::string why;
+    if (!load_kkt_ldl(why)) {
+      if (o.verbose) std::cerr << "ipopt: MUMPS instead of the LDL solver: " << why << "\n";
+      res.linear_solver = "mumps (the LDL solver did not load: " + why + ")";
+    }
+  }
+  const auto use_linear_solver = [&] {
+    app->Options()->SetStringValue("linear_solver", res.linear_solver == "ldl" ? "pardiso" : "mumps");
+  };
+  use_linear_solver();
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetIntegerValue("max_iter", o.max_ipopt_iterations);
   app->Options()->SetNumericValue("tol", o.tolerance);
@@ -1349,6 +1406,15 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         app->Jnlst()->AddJournal(Ipopt::GetRawPtr(journal));
       }
       app->OptimizeTNLP(nlp);
+      if (res.linear_solver == "ldl" && linear_algebra_failure(nlp->status)) {
+        // the LDL^T does not pivot: where it fails, MUMPS solves this NLP again and the rest
+        if (o.verbose) std::cerr << "ipopt: " << nlp->status << " with the LDL solver; MUMPS from here\n";
+        res.linear_solver = "ldl, then mumps (" + nlp->status + ")";
+        use_linear_solver();
+        res.ipopt_iterations += nlp->iterations;
+        nlp = new ChannelNlp(p, u0, &warm_start[gi]);
+        app->OptimizeTNLP(nlp);
+      }
       res.ipopt_status = nlp->status;
       res.ipopt_iterations += nlp->iterations;
       if (!nlp->solution.x.empty()) warm_start[gi] = nlp->solution;

@@ -76,6 +76,9 @@ struct IpoptResult {
   int outer_iterations = 0;
   int one_step_outer_iterations = 0;  ///< of outer_iterations, with the one-step model
   int ipopt_iterations = 0;         ///< summed over the outer iterations
+  /// Ipopt's linear solver: "ldl" (the wire rigs' default, optimizer/src/kkt_ldl.cpp), "mumps"
+  /// (the beams'), or how it fell back to MUMPS, e.g. "ldl, then mumps (Error_In_Step_Computation)"
+  std::string linear_solver;
   double wall_s = 0;
   double predicted_rms = 0, predicted_max_abs = 0;   ///< exact model simulation, file units
   double inverse_rms = 0;           ///< the same for the warm start (the thesis open loop)

@@ -1,0 +1,133 @@
+// The LDL^T solver behind Ipopt's Pardiso interface (optimizer/src/kkt_ldl.cpp): it solves KKT
+// systems to rounding, counts their inertia as Ipopt needs it, and reports a singular matrix.
+#include <smactl/optimizer/kkt_ldl.hpp>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+namespace {
+
+/// Pardiso's format of a symmetric matrix: upper triangle by rows, one-based, every diagonal.
+struct UpperCsr {
+  std::vector<int> ia, ja;
+  std::vector<double> a;
+};
+
+UpperCsr to_upper_csr(const Eigen::MatrixXd& K) {
+  UpperCsr m;
+  m.ia.push_back(1);
+  for (int i = 0; i < K.rows(); ++i) {
+    for (int j = i; j < K.cols(); ++j) {
+      if (j == i || K(i, j) != 0.0) {
+        m.ja.push_back(j + 1);
+        m.a.push_back(K(i, j));
+      }
+    }
+    m.ia.push_back(static_cast<int>(m.ja.size()) + 1);
+  }
+  return m;
+}
+
+struct Solved {
+  int error = 0, positive = 0, negative = 0;
+  Eigen::MatrixXd x;
+};
+
+/// Analysis, factorisation and solve through the Pardiso entry points, as Ipopt calls them.
+Solved solve(const Eigen::MatrixXd& K, const Eigen::MatrixXd& rhs) {
+  const UpperCsr m = to_upper_csr(K);
+  void* pt[64];
+  int iparm[64];
+  const int mtype = -2, one = 1, n = static_cast<int>(K.rows()), nrhs = static_cast<int>(rhs.cols());
+  pardisoinit(pt, &mtype, iparm);
+  iparm[5] = 1;  // the solution overwrites the right-hand side (Ipopt's setting)
+  Solved s;
+  Eigen::MatrixXd b = rhs, x(rhs.rows(), rhs.cols());
+  for (int phase : {11, 22, 33}) {
+    pardiso(pt, &one, &one, &mtype, &phase, &n, m.a.data(), m.ia.data(), m.ja.data(), nullptr, &nrhs, iparm,
+            nullptr, b.data(), x.data(), &s.error);
+    if (s.error != 0) break;
+    if (phase == 22) {
+      s.positive = iparm[21];
+      s.negative = iparm[22];
+    }
+  }
+  const int release = -1;
+  int ignored = 0;
+  pardiso(pt, &one, &one, &mtype, &release, &n, nullptr, nullptr, nullptr, nullptr, &nrhs, iparm, nullptr, nullptr,
+          nullptr, &ignored);
+  s.x = b;
+  return s;
+}
+
+/// [H J^T; J 0]: H tridiagonal (diagonal `h_diag`, off-diagonal 0.3), J sparse with full row rank;
+/// some rows of J fix a single variable (x_i = c), so that a minimum-degree order would take
+/// their multiplier first, on a zero pivot.
+Eigen::MatrixXd kkt(int n_x, int n_c, const std::vector<double>& h_diag, std::mt19937& rng) {
+  std::uniform_real_distribution<double> coef(0.5, 2.0);
+  std::uniform_int_distribution<int> var(0, n_x - 1);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n_x + n_c, n_x + n_c);
+  for (int i = 0; i < n_x; ++i) {
+    K(i, i) = h_diag[i];
+    if (i + 1 < n_x) K(i, i + 1) = K(i + 1, i) = 0.3;
+  }
+  for (int r = 0; r < n_c; ++r) {
+    const int row = n_x + r;
+    K(row, r) = K(r, row) = coef(rng);  // full row rank: constraint r holds variable r
+    if (r % 3 != 0) {
+      const int j = var(rng);
+      K(row, j) = K(j, row) = K(row, j) + coef(rng);
+    }
+  }
+  return K;
+}
+
+void expect_inertia_and_solution(const Eigen::MatrixXd& K, const Solved& s, const Eigen::MatrixXd& rhs) {
+  ASSERT_EQ(s.error, 0);
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(K).eigenvalues();
+  EXPECT_EQ(s.positive, (ev.array() > 0).count());
+  EXPECT_EQ(s.negative, (ev.array() < 0).count());
+  const double residual = (K * s.x - rhs).norm() / (K.norm() * s.x.norm() + rhs.norm());
+  EXPECT_LT(residual, 1e-14) << "relative residual";
+}
+
+TEST(KktLdl, SolvesAKktSystemAndCountsItsInertia) {
+  std::mt19937 rng(7);
+  const int n_x = 40, n_c = 15;
+  std::vector<double> h(n_x);
+  for (int i = 0; i < n_x; ++i) h[i] = 1.0 + 0.1 * i;  // with the barrier terms: positive
+  const Eigen::MatrixXd K = kkt(n_x, n_c, h, rng);
+  const Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(n_x + n_c, 2);  // two right-hand sides
+  const Solved s = solve(K, rhs);
+  expect_inertia_and_solution(K, s, rhs);
+  EXPECT_EQ(s.positive, n_x);  // H positive definite, J full rank: n_x positive, n_c negative
+  EXPECT_EQ(s.negative, n_c);
+}
+
+TEST(KktLdl, CountsTheExtraNegativeEigenvaluesOfANonconvexHessian) {
+  // Ipopt's inertia test: a Hessian negative on the constraints' null space must show as more
+  // negative eigenvalues than constraints, so that Ipopt adds delta_w
+  std::mt19937 rng(11);
+  const int n_x = 30, n_c = 10;
+  std::vector<double> h(n_x, 2.0);
+  h[25] = h[27] = -4.0;  // variables no constraint holds directly
+  const Eigen::MatrixXd K = kkt(n_x, n_c, h, rng);
+  const Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(n_x + n_c, 1);
+  const Solved s = solve(K, rhs);
+  expect_inertia_and_solution(K, s, rhs);
+  EXPECT_GT(s.negative, n_c);
+}
+
+TEST(KktLdl, ReportsASingularMatrix) {
+  Eigen::MatrixXd K(3, 3);
+  K << 1, 1, 0,
+       1, 1, 0,
+       0, 0, 2;  // rank 2
+  const Solved s = solve(K, Eigen::MatrixXd::Ones(3, 1));
+  EXPECT_EQ(s.error, -4);  // Pardiso's "zero pivot": Ipopt perturbs the system
+}
+
+}  // namespace
