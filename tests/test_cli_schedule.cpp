@@ -169,7 +169,9 @@ TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
   EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
   EXPECT_LE(j["ipopt"]["max_sustained_current_A"].get<double>(), 0.7 * (1 + 1e-6));
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 90.0);  // examples/rigs/beam.yaml
-  EXPECT_EQ(j["ipopt"]["linear_solver"], "mumps");  // the beams' (docs/ipopt.md, Speed)
+  // within the file's limits the thesis open loop is exact on the model: no NLP is solved
+  EXPECT_EQ(j["ipopt"]["status"], "Not_Run_Warm_Start_Within_Sensor_Resolution");
+  EXPECT_EQ(j["ipopt"]["linear_solver"], "none");
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
 }

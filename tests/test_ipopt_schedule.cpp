@@ -121,20 +121,48 @@ TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
 }
 
+/// Sets SMACTL_IPOPT_LINEAR_SOLVER for its scope and restores what was there.
+class LinearSolverOverride {
+ public:
+  explicit LinearSolverOverride(const char* value) {
+    if (const char* v = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) saved_ = v;
+    setenv("SMACTL_IPOPT_LINEAR_SOLVER", value, 1);
+  }
+  ~LinearSolverOverride() {
+    if (saved_.empty()) {
+      unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");
+    } else {
+      setenv("SMACTL_IPOPT_LINEAR_SOLVER", saved_.c_str(), 1);
+    }
+  }
+
+ private:
+  std::string saved_;
+};
+
+/// Makes every LDL^T factorisation fail for its scope.
+struct LdlFailures {
+  LdlFailures() { smactl_kkt_ldl_inject_failures(1000000); }
+  ~LdlFailures() { smactl_kkt_ldl_inject_failures(0); }
+};
+
 TEST(IpoptSchedule, TheLdlSolverGivesMumpsResultsAndAFailedSolveIsSolvedAgainWithMumps) {
   // docs/ipopt.md, Speed: the wire rigs' default linear solver is kkt_ldl.cpp's LDL^T
   const md::Rig r = model("mass");
   const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
   IpoptOptions o;
   o.max_outer_iterations = 3;
+  const LinearSolverOverride ldl_default("ldl");  // whatever the environment says
   const IpoptResult ldl = ipopt_schedule(r, m, o);
-  ASSERT_EQ(setenv("SMACTL_IPOPT_LINEAR_SOLVER", "mumps", 1), 0);
-  const IpoptResult mumps = ipopt_schedule(r, m, o);
-  ASSERT_EQ(unsetenv("SMACTL_IPOPT_LINEAR_SOLVER"), 0);
-  // every factorisation fails (Ipopt's own recovery retries a few, perturbed)
-  smactl_kkt_ldl_inject_failures(1000000);
-  const IpoptResult fallback = ipopt_schedule(r, m, o);
-  smactl_kkt_ldl_inject_failures(0);
+  IpoptResult mumps, fallback;
+  {
+    const LinearSolverOverride use_mumps("mumps");
+    mumps = ipopt_schedule(r, m, o);
+  }
+  {
+    const LdlFailures failing;  // Ipopt's own recovery retries a few, perturbed, then gives up
+    fallback = ipopt_schedule(r, m, o);
+  }
   std::printf("[ ipopt ] mass, sinusoid 10 s, %d outer: LDL %.9f mm (%d iterations), MUMPS %.9f mm (%d), "
               "after a failed LDL solve %.9f mm (%s)\n",
               ldl.outer_iterations, ldl.predicted_rms, ldl.ipopt_iterations, mumps.predicted_rms,
@@ -528,6 +556,7 @@ TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
               res.ipopt_status.c_str());
   expect_limits(r, res, 0.3, 5.0);
   EXPECT_GT(res.active_sustained, 0);
+  EXPECT_EQ(res.linear_solver, "mumps");  // the beams' NLPs keep MUMPS (docs/ipopt.md, Speed)
   for (const auto& ch : res.schedule.current_A) {
     // one signed channel: the sign picks the top or the bottom wires, never both
     EXPECT_EQ(ch.size(), res.schedule.rows());

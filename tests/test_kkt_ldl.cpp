@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -36,31 +37,55 @@ struct Solved {
   Eigen::MatrixXd x;
 };
 
-/// Analysis, factorisation and solve through the Pardiso entry points, as Ipopt calls them.
+/// The Pardiso handle and its calls, as Ipopt makes them; released at the end of its scope.
+class Pardiso {
+ public:
+  explicit Pardiso(int n) : n_(n) {
+    pardisoinit(pt_, &mtype_, iparm_);
+    iparm_[5] = 1;  // the solution overwrites the right-hand side (Ipopt's setting)
+  }
+  ~Pardiso() { call(-1, nullptr, nullptr, nullptr, 0, nullptr, nullptr); }
+  int call(int phase, const double* a, const int* ia, const int* ja, int nrhs, double* b, double* x) {
+    int error = 0;
+    pardiso(pt_, &one_, &one_, &mtype_, &phase, &n_, a, ia, ja, nullptr, &nrhs, iparm_, nullptr, b, x, &error);
+    return error;
+  }
+  int* iparm() { return iparm_; }
+
+ private:
+  void* pt_[64];
+  int iparm_[64];
+  int n_;
+  const int mtype_ = -2, one_ = 1;
+};
+
+/// Analysis, factorisation and solve of K x = rhs.
 Solved solve(const Eigen::MatrixXd& K, const Eigen::MatrixXd& rhs) {
   const UpperCsr m = to_upper_csr(K);
-  void* pt[64];
-  int iparm[64];
-  const int mtype = -2, one = 1, n = static_cast<int>(K.rows()), nrhs = static_cast<int>(rhs.cols());
-  pardisoinit(pt, &mtype, iparm);
-  iparm[5] = 1;  // the solution overwrites the right-hand side (Ipopt's setting)
+  Pardiso solver(static_cast<int>(K.rows()));
   Solved s;
   Eigen::MatrixXd b = rhs, x(rhs.rows(), rhs.cols());
+  const int nrhs = static_cast<int>(rhs.cols());
   for (int phase : {11, 22, 33}) {
-    pardiso(pt, &one, &one, &mtype, &phase, &n, m.a.data(), m.ia.data(), m.ja.data(), nullptr, &nrhs, iparm,
-            nullptr, b.data(), x.data(), &s.error);
+    s.error = solver.call(phase, m.a.data(), m.ia.data(), m.ja.data(), nrhs, b.data(), x.data());
     if (s.error != 0) break;
     if (phase == 22) {
-      s.positive = iparm[21];
-      s.negative = iparm[22];
+      s.positive = solver.iparm()[21];
+      s.negative = solver.iparm()[22];
     }
   }
-  const int release = -1;
-  int ignored = 0;
-  pardiso(pt, &one, &one, &mtype, &release, &n, nullptr, nullptr, nullptr, nullptr, &nrhs, iparm, nullptr, nullptr,
-          nullptr, &ignored);
   s.x = b;
   return s;
+}
+
+Eigen::MatrixXd random_rhs(int rows, int cols, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd b(rows, cols);
+  for (int j = 0; j < cols; ++j) {
+    for (int i = 0; i < rows; ++i) b(i, j) = u(rng);
+  }
+  return b;
 }
 
 /// [H J^T; J 0]: H tridiagonal (diagonal `h_diag`, off-diagonal 0.3), J sparse with full row rank;
@@ -100,7 +125,7 @@ TEST(KktLdl, SolvesAKktSystemAndCountsItsInertia) {
   std::vector<double> h(n_x);
   for (int i = 0; i < n_x; ++i) h[i] = 1.0 + 0.1 * i;  // with the barrier terms: positive
   const Eigen::MatrixXd K = kkt(n_x, n_c, h, rng);
-  const Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(n_x + n_c, 2);  // two right-hand sides
+  const Eigen::MatrixXd rhs = random_rhs(n_x + n_c, 2, 1);  // two right-hand sides
   const Solved s = solve(K, rhs);
   expect_inertia_and_solution(K, s, rhs);
   EXPECT_EQ(s.positive, n_x);  // H positive definite, J full rank: n_x positive, n_c negative
@@ -115,10 +140,51 @@ TEST(KktLdl, CountsTheExtraNegativeEigenvaluesOfANonconvexHessian) {
   std::vector<double> h(n_x, 2.0);
   h[25] = h[27] = -4.0;  // variables no constraint holds directly
   const Eigen::MatrixXd K = kkt(n_x, n_c, h, rng);
-  const Eigen::MatrixXd rhs = Eigen::MatrixXd::Random(n_x + n_c, 1);
+  const Eigen::MatrixXd rhs = random_rhs(n_x + n_c, 1, 2);
   const Solved s = solve(K, rhs);
   expect_inertia_and_solution(K, s, rhs);
   EXPECT_GT(s.negative, n_c);
+}
+
+TEST(KktLdl, RefactorisesNewValuesOnOneAnalysisAndSolvesIntoX) {
+  // Ipopt analyses once per structure, then factorises new values (new barrier terms, its
+  // perturbations) and solves, at every iteration; iparm[5] = 0 puts the solution into x
+  std::mt19937 rng(5);
+  const int n_x = 24, n_c = 9, n = n_x + n_c;
+  std::vector<double> h(n_x, 1.5);
+  const Eigen::MatrixXd K0 = kkt(n_x, n_c, h, rng);
+  UpperCsr m = to_upper_csr(K0);
+  Pardiso solver(n);
+  ASSERT_EQ(solver.call(11, m.a.data(), m.ia.data(), m.ja.data(), 1, nullptr, nullptr), 0);
+  for (int round = 0; round < 3; ++round) {
+    Eigen::MatrixXd K = K0;
+    for (int i = 0; i < n_x; ++i) K(i, i) += std::pow(10.0, 2 * round) * (1 + i % 4);  // barrier terms
+    for (int i = n_x; i < n; ++i) K(i, i) = -1e-8 * round;                          // -delta_c
+    const UpperCsr mk = to_upper_csr(K);
+    ASSERT_EQ(mk.ja, m.ja);  // the same structure: every diagonal is stored
+    m.a = mk.a;
+    ASSERT_EQ(solver.call(22, m.a.data(), m.ia.data(), m.ja.data(), 1, nullptr, nullptr), 0) << round;
+    EXPECT_EQ(solver.iparm()[21], n_x) << round;
+    EXPECT_EQ(solver.iparm()[22], n_c) << round;
+    const Eigen::MatrixXd rhs = random_rhs(n, 1, 10 + round);
+    Eigen::MatrixXd b = rhs, x = Eigen::MatrixXd::Zero(n, 1);
+    solver.iparm()[5] = 0;
+    ASSERT_EQ(solver.call(33, m.a.data(), m.ia.data(), m.ja.data(), 1, b.data(), x.data()), 0);
+    EXPECT_EQ(b, rhs) << "the right-hand side is kept";
+    EXPECT_LT((K * x - rhs).norm() / (K.norm() * x.norm() + rhs.norm()), 1e-14) << round;
+  }
+}
+
+TEST(KktLdl, ReportsANearlySingularPivotAndRefusesToSolveWithoutAFactor) {
+  Eigen::MatrixXd K(2, 2);
+  K << 1, 1,
+       1, 1 + 1e-15;  // the second pivot 1e-15: below 1e-14 of its column
+  const Solved s = solve(K, Eigen::MatrixXd::Ones(2, 1));
+  EXPECT_EQ(s.error, -4);
+  const UpperCsr m = to_upper_csr(K);
+  Pardiso solver(2);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Ones(2, 1), x(2, 1);
+  EXPECT_EQ(solver.call(33, m.a.data(), m.ia.data(), m.ja.data(), 1, b.data(), x.data()), -1);
 }
 
 TEST(KktLdl, ReportsASingularMatrix) {

@@ -11,7 +11,6 @@
 #include <IpIpoptApplication.hpp>
 #include <IpJournalist.hpp>
 #include <IpTNLP.hpp>
-#include <PardisoLoader.h>
 #include <dlfcn.h>
 
 #include <algorithm>
@@ -718,33 +717,33 @@ struct ModelRun {
   std::vector<std::vector<double>> temperature;         ///< [wire][k]
 };
 
-/// Hands kkt_ldl.cpp's library to Ipopt's Pardiso loader, once; false (with the reason in `why`)
-/// where that fails, and the caller keeps MUMPS.
-bool load_kkt_ldl(std::string& why) {
+/// Whether Ipopt's Pardiso loader will find kkt_ldl.cpp's library: at every solve it dlopen()s
+/// the bare name libpardiso.so (LSL_loadPardisoLib(NULL)), which resolves to this library,
+/// already loaded as the optimizer's dependency, by its soname. False, with the reason in `why`,
+/// where that name is another library (a real Pardiso on LD_LIBRARY_PATH, say); the caller then
+/// keeps MUMPS.
+bool kkt_ldl_is_what_ipopt_loads(std::string& why) {
   static std::once_flag once;
-  static bool loaded = false;
+  static bool ours = false;
   static std::string reason;
   std::call_once(once, [] {
-    Dl_info info{};
-    if (smactl_kkt_ldl_marker() != 1 || dladdr(reinterpret_cast<void*>(&smactl_kkt_ldl_marker), &info) == 0 ||
-        info.dli_fname == nullptr) {
-      reason = "the LDL library's file was not found";
-      return;
-    }
-    char msg[512] = "";
-    loaded = LSL_isPardisoLoaded() || LSL_loadPardisoLib(info.dli_fname, msg, sizeof msg) == 0;
-    if (!loaded) reason = std::string("Ipopt's loader refused ") + info.dli_fname + ": " + msg;
+    void* handle = dlopen("libpardiso.so", RTLD_NOW | RTLD_NOLOAD);
+    ours = handle != nullptr && smactl_kkt_ldl_marker() == 1 &&
+           dlsym(handle, "pardiso") == reinterpret_cast<void*>(&pardiso);
+    if (handle != nullptr) dlclose(handle);  // RTLD_NOLOAD took a reference
+    if (!ours) reason = handle ? "libpardiso.so is another library than smactl's" : "libpardiso.so is not loaded";
   });
   why = reason;
-  return loaded;
+  return ours;
 }
 
-/// Ipopt statuses that a failing linear solver causes (a re-solve with MUMPS may mend them):
-/// where every factorisation fails, Ipopt tries its restoration phase and ends in its failure.
+/// Ipopt statuses that a failing linear solver ends in (where every factorisation fails, Ipopt
+/// tries its restoration phase and ends in its failure). They count as the LDL^T's failure only
+/// where it also reported errors during that solve (smactl_kkt_ldl_failures): a NaN in the
+/// model's own evaluations ends in Invalid_Number_Detected too.
 bool linear_algebra_failure(const std::string& status) {
   return status == "Restoration_Failure" || status == "Error_In_Step_Computation" ||
-         status == "Invalid_Number_Detected" || status == "Internal_Error" || status == "Unassigned" ||
-         status == "not solved";
+         status == "Invalid_Number_Detected";
 }
 
 ModelRun run_model(const md::Rig& rig, const std::vector<std::vector<double>>& current) {
@@ -1157,11 +1156,12 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   }
   if (res.linear_solver == "ldl") {
     std::string why;
-    if (!load_kkt_ldl(why)) {
+    if (!kkt_ldl_is_what_ipopt_loads(why)) {
       if (o.verbose) std::cerr << "ipopt: MUMPS instead of the LDL solver: " << why << "\n";
       res.linear_solver = "mumps (the LDL solver did not load: " + why + ")";
     }
   }
+  bool solved_an_nlp = false;  // else linear_solver is "none"
   const auto use_linear_solver = [&] {
     app->Options()->SetStringValue("linear_solver", res.linear_solver == "ldl" ? "pardiso" : "mumps");
   };
@@ -1180,9 +1180,9 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // (beam under an active sustained limit, 24 modes: 12.2 s CPU, AMD 5.0 s, METIS 5.9 s, same
   // schedule); the free-wire NLPs do not mind (mass 800 samples within the noise)
   app->Options()->SetIntegerValue("mumps_pivot_order", 0);
-  // Free wires: MUMPS's solves are exact to rounding, so refine only when the residual asks for it
-  // (Ipopt's default is one refinement step, a second solve, per system: about 7 % of the mass
-  // bench, docs/ipopt.md, Speed). The beam's modal NLPs keep the default: without it the infeasible
+  // Free wires: their solves are exact to rounding (MUMPS's, and the LDL^T's: the same iterates),
+  // so refine only when the residual asks for it (Ipopt's default is one refinement step, a second
+  // solve, per system: about 7 % of the mass bench with MUMPS, docs/ipopt.md, Speed). The beam's modal NLPs keep the default: without it the infeasible
   // request of IpoptSchedule.BeamReportsAnInfeasibleRequest ran into the iteration limit instead of
   // being found locally infeasible.
   if (!beam) app->Options()->SetIntegerValue("min_refinement_steps", 0);
@@ -1405,8 +1405,11 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         app->Jnlst()->DeleteAllJournals();
         app->Jnlst()->AddJournal(Ipopt::GetRawPtr(journal));
       }
+      const int ldl_failures_before = smactl_kkt_ldl_failures();
       app->OptimizeTNLP(nlp);
-      if (res.linear_solver == "ldl" && linear_algebra_failure(nlp->status)) {
+      solved_an_nlp = true;
+      if (!g_ipopt_check && res.linear_solver == "ldl" && linear_algebra_failure(nlp->status) &&
+          smactl_kkt_ldl_failures() > ldl_failures_before) {
         // the LDL^T does not pivot: where it fails, MUMPS solves this NLP again and the rest
         if (o.verbose) std::cerr << "ipopt: " << nlp->status << " with the LDL solver; MUMPS from here\n";
         res.linear_solver = "ldl, then mumps (" + nlp->status + ")";
@@ -1610,6 +1613,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       }
     }
   }
+  if (!solved_an_nlp) res.linear_solver = "none";  // the warm start was written as it is
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.schedule = sched;
   return res;

@@ -38,6 +38,7 @@ constexpr double kTinyPivot = 1e-14;
 
 const bool g_report = std::getenv("SMACTL_KKT_LDL_REPORT") != nullptr;  // sizes on stderr
 int g_failures_to_inject = 0;  // smactl_kkt_ldl_inject_failures(): tests of the MUMPS fallback
+int g_failures = 0;            // factorisations that returned an error (smactl_kkt_ldl_failures)
 
 struct Factor {
   int n = 0;
@@ -47,7 +48,7 @@ struct Factor {
   std::vector<int> P, Pinv;          // elimination order
   std::vector<int> Lp, Parent, Lnz, Flag, Li, Pattern;
   std::vector<double> Lx, D, Y, work;
-  bool analysed = false;
+  bool analysed = false, factorised = false;
 };
 
 // Phase 11: the full pattern and the ordering (values are needed for the primal/multiplier split).
@@ -121,8 +122,7 @@ int analyse(Factor& f, int n, const double* a, const int* ia, const int* ja) {
   for (int v : amd_perm) {  // rows without a positive neighbour (none in a KKT system) go last
     if (!placed[v]) place(v);
   }
-  f.Pinv.assign(n, 0);
-  for (int k = 0; k < n; ++k) f.Pinv[f.P[k]] = k;
+  f.Pinv.assign(n, 0);  // ldl_symbolic fills it from P
   f.Lp.assign(n + 1, 0);
   f.Parent.assign(n, 0);
   f.Lnz.assign(n, 0);
@@ -223,15 +223,17 @@ void pardiso(void** pt, const int* /*maxfct*/, const int* /*mnum*/, const int* m
     }
     const int ph = *phase;
     if (ph == 11 || ph == 12 || ph == 13) {
-      f->analysed = false;
+      f->analysed = f->factorised = false;
       if (analyse(*f, *n, a, ia, ja) != 0) {
         *error = -1;
         return;
       }
     }
     if (ph == 12 || ph == 13 || ph == 22 || ph == 23) {
+      f->factorised = false;
       if (g_failures_to_inject > 0) {
         --g_failures_to_inject;
+        ++g_failures;
         *error = -1;
         return;
       }
@@ -240,19 +242,31 @@ void pardiso(void** pt, const int* /*maxfct*/, const int* /*mnum*/, const int* m
         return;
       }
       *error = factorise(*f, a, iparm);
-      if (*error != 0) return;
+      if (*error != 0) {
+        ++g_failures;
+        return;
+      }
+      f->factorised = true;
     }
     if (ph == 13 || ph == 23 || ph == 33) {
+      if (!f->factorised) {
+        *error = -1;  // nothing to solve with
+        return;
+      }
       solve(*f, *nrhs, b, x, iparm[5] == 1);
       iparm[6] = 0;  // no refinement steps
     }
   } catch (const std::bad_alloc&) {
     *error = -2;
+  } catch (...) {  // nothing may cross into Ipopt's C loader
+    *error = -1;
   }
 }
 
 int smactl_kkt_ldl_marker() { return 1; }
 
 void smactl_kkt_ldl_inject_failures(int count) { g_failures_to_inject = count; }
+
+int smactl_kkt_ldl_failures() { return g_failures; }
 
 }  // extern "C"

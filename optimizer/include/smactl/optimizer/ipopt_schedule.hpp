@@ -77,7 +77,8 @@ struct IpoptResult {
   int one_step_outer_iterations = 0;  ///< of outer_iterations, with the one-step model
   int ipopt_iterations = 0;         ///< summed over the outer iterations
   /// Ipopt's linear solver: "ldl" (the wire rigs' default, optimizer/src/kkt_ldl.cpp), "mumps"
-  /// (the beams'), or how it fell back to MUMPS, e.g. "ldl, then mumps (Error_In_Step_Computation)"
+  /// (the beams'), how it fell back to MUMPS, e.g. "ldl, then mumps (Restoration_Failure)", or
+  /// "none" where no NLP was solved (the warm start kept as it is)
   std::string linear_solver;
   double wall_s = 0;
   double predicted_rms = 0, predicted_max_abs = 0;   ///< exact model simulation, file units

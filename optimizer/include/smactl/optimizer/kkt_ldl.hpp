@@ -9,7 +9,8 @@ void pardisoinit(void* pt, const int* mtype, int* iparm);
 /// the matrix is its upper triangle by rows, one-based (ia[n + 1], ja), every diagonal stored.
 /// Phases: 11 analysis, 22 factorisation (inertia: iparm[21] positive, iparm[22] negative
 /// eigenvalues), 33 solve (iparm[5] = 1: the solutions overwrite b, else they go to x), 12, 13,
-/// 23 their combinations, -1 release. error: 0, -1 bad input, -2 memory, -3 mtype, -4 singular.
+/// 23 their combinations, -1 release. error: 0, -1 bad input (or a solve before a successful
+/// factorisation), -2 memory, -3 mtype, -4 singular.
 void pardiso(void** pt, const int* maxfct, const int* mnum, const int* mtype, const int* phase, const int* n,
              const double* a, const int* ia, const int* ja, const int* perm, const int* nrhs, int* iparm,
              const int* msglvl, double* b, double* x, int* error);
@@ -17,4 +18,6 @@ void pardiso(void** pt, const int* maxfct, const int* mnum, const int* mtype, co
 int smactl_kkt_ldl_marker();
 /// Tests: the next `count` factorisations fail with error -1, as a broken solver's would.
 void smactl_kkt_ldl_inject_failures(int count);
+/// How many factorisations have returned an error (-1, -2, -4) in this process.
+int smactl_kkt_ldl_failures();
 }
