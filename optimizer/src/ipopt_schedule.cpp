@@ -1145,7 +1145,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // The beam's modal NLPs keep MUMPS: their mode states have no diagonal (no bound, no Hessian),
   // which the LDL^T's order cannot tell from multipliers, so it meets zero pivots and 10 times the
   // fill (IpoptSchedule.BeamKeepsEveryLimitIncludingTheSustainedCurrent: 13 perturbed retries,
-  // 2.2 s CPU against MUMPS's 1.1 s, the same schedule). SMACTL_IPOPT_LINEAR_SOLVER (ldl, mumps)
+  // 1.8 s CPU against MUMPS's 1.0 s, the same schedule). SMACTL_IPOPT_LINEAR_SOLVER (ldl, mumps)
   // overrides the choice, for comparisons.
   res.linear_solver = beam ? "mumps" : "ldl";
   if (const char* ls = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) {
