@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 namespace {
@@ -44,6 +45,7 @@ TEST_F(CliSchedule, InverseScheduleRunsThroughTheControllers) {
 }
 
 TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
+  unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");  // the default solver (the override is for comparisons)
   trajectory();
   const auto s = smactl("schedule --rig mass --method ipopt --trajectory " + qpath("t.csv") + " -o " +
                         qpath("s.csv") + " --json");

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -121,23 +122,30 @@ TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
 }
 
-/// Sets SMACTL_IPOPT_LINEAR_SOLVER for its scope and restores what was there.
+/// Sets SMACTL_IPOPT_LINEAR_SOLVER (or with nullptr unsets it) for its scope and restores what
+/// was there.
 class LinearSolverOverride {
  public:
   explicit LinearSolverOverride(const char* value) {
     if (const char* v = std::getenv("SMACTL_IPOPT_LINEAR_SOLVER")) saved_ = v;
-    setenv("SMACTL_IPOPT_LINEAR_SOLVER", value, 1);
-  }
-  ~LinearSolverOverride() {
-    if (saved_.empty()) {
-      unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");
+    if (value) {
+      setenv("SMACTL_IPOPT_LINEAR_SOLVER", value, 1);
     } else {
-      setenv("SMACTL_IPOPT_LINEAR_SOLVER", saved_.c_str(), 1);
+      unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");
     }
   }
+  ~LinearSolverOverride() {
+    if (saved_) {
+      setenv("SMACTL_IPOPT_LINEAR_SOLVER", saved_->c_str(), 1);
+    } else {
+      unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");
+    }
+  }
+  LinearSolverOverride(const LinearSolverOverride&) = delete;
+  LinearSolverOverride& operator=(const LinearSolverOverride&) = delete;
 
  private:
-  std::string saved_;
+  std::optional<std::string> saved_;
 };
 
 /// Makes every LDL^T factorisation fail for its scope.
@@ -152,7 +160,7 @@ TEST(IpoptSchedule, TheLdlSolverGivesMumpsResultsAndAFailedSolveIsSolvedAgainWit
   const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
   IpoptOptions o;
   o.max_outer_iterations = 3;
-  const LinearSolverOverride ldl_default("ldl");  // whatever the environment says
+  const LinearSolverOverride ldl_default(nullptr);  // the default, whatever the environment says
   const IpoptResult ldl = ipopt_schedule(r, m, o);
   IpoptResult mumps, fallback;
   {
@@ -545,6 +553,7 @@ TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
   // issue 5: a sustained-current limit where the host would melt; the thesis open loop needs
   // 0.38 A sustained (5 s window) for 0.35 1/m, so a 0.3 A limit is active
   md::Rig r = beam_model("beam");
+  const LinearSolverOverride default_solver(nullptr);
   IpoptOptions o;
   o.max_outer_iterations = 2;
   o.max_sustained_current_A = 0.3;

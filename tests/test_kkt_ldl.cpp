@@ -45,6 +45,8 @@ class Pardiso {
     iparm_[5] = 1;  // the solution overwrites the right-hand side (Ipopt's setting)
   }
   ~Pardiso() { call(-1, nullptr, nullptr, nullptr, 0, nullptr, nullptr); }
+  Pardiso(const Pardiso&) = delete;
+  Pardiso& operator=(const Pardiso&) = delete;
   int call(int phase, const double* a, const int* ia, const int* ja, int nrhs, double* b, double* x) {
     int error = 0;
     pardiso(pt_, &one_, &one_, &mtype_, &phase, &n_, a, ia, ja, nullptr, &nrhs, iparm_, nullptr, b, x, &error);
@@ -182,9 +184,17 @@ TEST(KktLdl, ReportsANearlySingularPivotAndRefusesToSolveWithoutAFactor) {
   const Solved s = solve(K, Eigen::MatrixXd::Ones(2, 1));
   EXPECT_EQ(s.error, -4);
   const UpperCsr m = to_upper_csr(K);
-  Pardiso solver(2);
   Eigen::MatrixXd b = Eigen::MatrixXd::Ones(2, 1), x(2, 1);
-  EXPECT_EQ(solver.call(33, m.a.data(), m.ia.data(), m.ja.data(), 1, b.data(), x.data()), -1);
+  {
+    Pardiso fresh(2);
+    EXPECT_EQ(fresh.call(33, m.a.data(), m.ia.data(), m.ja.data(), 1, b.data(), x.data()), -1);
+  }
+  Pardiso failed(2);  // analysed, its factorisation failed: still nothing to solve with
+  ASSERT_EQ(failed.call(11, m.a.data(), m.ia.data(), m.ja.data(), 1, nullptr, nullptr), 0);
+  const int failures = smactl_kkt_ldl_failures();
+  EXPECT_EQ(failed.call(22, m.a.data(), m.ia.data(), m.ja.data(), 1, nullptr, nullptr), -4);
+  EXPECT_EQ(smactl_kkt_ldl_failures(), failures + 1);
+  EXPECT_EQ(failed.call(33, m.a.data(), m.ia.data(), m.ja.data(), 1, b.data(), x.data()), -1);
 }
 
 TEST(KktLdl, ReportsASingularMatrix) {

@@ -720,8 +720,10 @@ struct ModelRun {
 /// Whether Ipopt's Pardiso loader will find kkt_ldl.cpp's library: at every solve it dlopen()s
 /// the bare name libpardiso.so (LSL_loadPardisoLib(NULL)), which resolves to this library,
 /// already loaded as the optimizer's dependency, by its soname. False, with the reason in `why`,
-/// where that name is another library (a real Pardiso on LD_LIBRARY_PATH, say); the caller then
-/// keeps MUMPS.
+/// where that name does not resolve to it (a build without the soname, or another library's
+/// `pardiso` first in the lookup); the caller then keeps MUMPS. (A foreign libpardiso.so found
+/// first on LD_LIBRARY_PATH would be loaded as the dependency itself, and the process would stop
+/// at the first call of smactl_kkt_ldl_marker: docs/ipopt.md, Speed.)
 bool kkt_ldl_is_what_ipopt_loads(std::string& why) {
   static std::once_flag once;
   static bool ours = false;
@@ -739,8 +741,9 @@ bool kkt_ldl_is_what_ipopt_loads(std::string& why) {
 
 /// Ipopt statuses that a failing linear solver ends in (where every factorisation fails, Ipopt
 /// tries its restoration phase and ends in its failure). They count as the LDL^T's failure only
-/// where it also reported errors during that solve (smactl_kkt_ldl_failures): a NaN in the
-/// model's own evaluations ends in Invalid_Number_Detected too.
+/// where it also reported errors during that solve (smactl_kkt_ldl_failures; singular pivots,
+/// which Ipopt perturbs away, count too, so a NaN of the model's after one is also solved again,
+/// which costs only time).
 bool linear_algebra_failure(const std::string& status) {
   return status == "Restoration_Failure" || status == "Error_In_Step_Computation" ||
          status == "Invalid_Number_Detected";

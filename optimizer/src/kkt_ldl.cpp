@@ -207,7 +207,8 @@ void pardiso(void** pt, const int* /*maxfct*/, const int* /*mnum*/, const int* m
              const int* /*msglvl*/, double* b, double* x, int* error) {
   *error = 0;
   Factor* f = static_cast<Factor*>(pt[0]);
-  if (*phase < 0) {  // release
+  const int ph = *phase;
+  if (ph < 0) {  // release
     delete f;
     pt[0] = nullptr;
     return;
@@ -221,46 +222,36 @@ void pardiso(void** pt, const int* /*maxfct*/, const int* /*mnum*/, const int* m
       f = new Factor;
       pt[0] = f;
     }
-    const int ph = *phase;
     if (ph == 11 || ph == 12 || ph == 13) {
       f->analysed = f->factorised = false;
-      if (analyse(*f, *n, a, ia, ja) != 0) {
-        *error = -1;
-        return;
-      }
+      if (analyse(*f, *n, a, ia, ja) != 0) *error = -1;
     }
-    if (ph == 12 || ph == 13 || ph == 22 || ph == 23) {
+    if (*error == 0 && (ph == 12 || ph == 13 || ph == 22 || ph == 23)) {
       f->factorised = false;
       if (g_failures_to_inject > 0) {
         --g_failures_to_inject;
-        ++g_failures;
         *error = -1;
-        return;
-      }
-      if (!f->analysed && analyse(*f, *n, a, ia, ja) != 0) {
+      } else if (!f->analysed && analyse(*f, *n, a, ia, ja) != 0) {
         *error = -1;
-        return;
+      } else {
+        *error = factorise(*f, a, iparm);
+        f->factorised = *error == 0;
       }
-      *error = factorise(*f, a, iparm);
-      if (*error != 0) {
-        ++g_failures;
-        return;
-      }
-      f->factorised = true;
     }
-    if (ph == 13 || ph == 23 || ph == 33) {
-      if (!f->factorised) {
+    if (*error == 0 && (ph == 13 || ph == 23 || ph == 33)) {
+      if (f->factorised) {
+        solve(*f, *nrhs, b, x, iparm[5] == 1);
+        iparm[6] = 0;  // no refinement steps
+      } else {
         *error = -1;  // nothing to solve with
-        return;
       }
-      solve(*f, *nrhs, b, x, iparm[5] == 1);
-      iparm[6] = 0;  // no refinement steps
     }
   } catch (const std::bad_alloc&) {
     *error = -2;
   } catch (...) {  // nothing may cross into Ipopt's C loader
     *error = -1;
   }
+  if (*error != 0 && ph != 33) ++g_failures;  // analysis or factorisation
 }
 
 int smactl_kkt_ldl_marker() { return 1; }

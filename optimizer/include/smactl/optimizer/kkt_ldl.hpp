@@ -18,6 +18,6 @@ void pardiso(void** pt, const int* maxfct, const int* mnum, const int* mtype, co
 int smactl_kkt_ldl_marker();
 /// Tests: the next `count` factorisations fail with error -1, as a broken solver's would.
 void smactl_kkt_ldl_inject_failures(int count);
-/// How many factorisations have returned an error (-1, -2, -4) in this process.
+/// How many analyses or factorisations have returned an error (-1, -2, -4) in this process.
 int smactl_kkt_ldl_failures();
 }
