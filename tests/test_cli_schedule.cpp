@@ -59,6 +59,13 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_FALSE(j["ipopt"]["started_from_closed_loop"].get<bool>());   // opt-in
   EXPECT_EQ(j["ipopt"]["closed_loop_start_rms"].get<double>(), 0.0);
   EXPECT_EQ(j["ipopt"]["linear_solver"], "ldl");  // the wire rigs' (docs/ipopt.md, Speed)
+  // the NLP's own prediction: a number where a solve's schedule is written, null where not
+  if (j["ipopt"]["kept_warm_start"].get<bool>()) {
+    EXPECT_TRUE(j["ipopt"]["nlp_model_rms"].is_null());
+  } else {
+    EXPECT_GE(j["ipopt"]["nlp_model_rms"].get<double>(), 0.0);
+    EXPECT_GE(j["ipopt"]["nlp_model_max_abs"].get<double>(), j["ipopt"]["nlp_model_rms"].get<double>());
+  }
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
 }
@@ -174,6 +181,7 @@ TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
   // within the file's limits the thesis open loop is exact on the model: no NLP is solved
   EXPECT_EQ(j["ipopt"]["status"], "Not_Run_Warm_Start_Within_Sensor_Resolution");
   EXPECT_EQ(j["ipopt"]["linear_solver"], "none");
+  EXPECT_TRUE(j["ipopt"]["nlp_model_rms"].is_null());  // no NLP solved
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
 }

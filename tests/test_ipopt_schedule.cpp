@@ -369,7 +369,42 @@ TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult
 }
 
 TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
-  // a slow sinusoid the model can follow: the result is within the LVDT resolution (6 um)
+  // A ramp of 1.5 mm over 60 s the model can follow exactly: the wire heated along its MA line
+  // from a hold at 7.5 mm, smooth at both ends (a half cosine), within the rig's limits. The
+  // solve is forced (the thesis open loop is already within 0.23 um, a sixth of the LVDT's 6 um,
+  // where the schedule is written as it is). What the quasi-static NLP left was the mass's
+  // damping lag c v / k on the transformation line (proportional to the damping and the speed,
+  // docs/ipopt.md); the reference's motion load removes it. Not solver tolerance: the frozen
+  // branch at the hold's end (inside the loop by xi = 4e-6) keeps ~20 nm at the ramp's start.
+  const md::Rig r = model("mass");
+  const double dt = 1.0 / r.sample_rate_Hz;
+  DesiredMotion m;
+  m.outputs_si.assign(1, {});
+  for (int k = 0; k * dt <= 60 + 1e-9; ++k) {
+    const double t = k * dt;
+    m.time_s.push_back(t);
+    m.outputs_si[0].push_back(7.5e-3 - 1.5e-3 * 0.5 * (1 - std::cos(M_PI * t / 60)));
+  }
+  IpoptOptions o;
+  o.solve_within_sensor_resolution = true;
+  const IpoptResult res = ipopt_schedule(r, m, o);
+  o.quasi_static_output = true;
+  const IpoptResult qs = ipopt_schedule(r, m, o);
+  std::printf("[ ipopt ] followable ramp: predicted RMS %.3g mm, max %.3g (the NLP's own: %.3g, %.3g); "
+              "quasi-static NLP %.3g, max %.3g; thesis open loop %.3g\n",
+              res.predicted_rms, res.predicted_max_abs, res.model_rms, res.model_max_abs, qs.predicted_rms,
+              qs.predicted_max_abs, res.inverse_rms);
+  expect_within_rig_limits(r, res);
+  EXPECT_EQ(res.ipopt_status, "Success");
+  EXPECT_LT(res.predicted_max_abs, 1e-4);  // 0.1 um: a sixtieth of the LVDT
+  EXPECT_LT(res.model_max_abs, 1e-4);
+  EXPECT_LT(res.predicted_rms, qs.predicted_rms / 20);  // the damping lag removed
+}
+
+TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinTheSensorResolution) {
+  // a slow sinusoid the model can follow, reversing on the MA line (the loop crossed by cooling):
+  // within the LVDT's resolution (6 um); the frozen branches' entry into the AM line keeps ~2 um
+  // (docs/ipopt.md, "the followable trajectory")
   md::Rig r = model("mass");
   r.limits.max_current_A = 10;
   IpoptOptions o;

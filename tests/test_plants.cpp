@@ -519,6 +519,24 @@ TEST(Resonances, TranslationalRigsMatchTheThesis) {
   }
 }
 
+TEST(MotionLoad, IsTheDampingAndInertiaOfThePath) {
+  // mass rig: -c v - M a (3.1 with damping); zero at rest; the finger couples its joints through M
+  const Rig r = model_rig("mass");
+  const auto p = make_plant(r, false);
+  const std::array<double, 2> x = positions(*p);
+  EXPECT_EQ(motion_load(*p, 0, x, {0, 0}, {0, 0})[0], 0.0);
+  const double v = 1e-3, a = 2e-3;
+  const double expected = -r.damping_N_s_per_m * v - r.mass_kg * a;  // (static - c v) - static: rounding of the load
+  EXPECT_NEAR(motion_load(*p, 0, x, {v, 0}, {a, 0})[0], expected, 1e-12 * r.mass_kg * 9.81);
+  const auto f = make_plant(model_rig("finger"), false);
+  const std::array<double, 2> q = positions(*f);
+  EXPECT_NEAR(motion_load(*f, 0, q, {0, 0}, {0, 0})[0], 0.0, 1e-15);
+  const std::array<double, 2> both = motion_load(*f, 0, q, {0, 0}, {1.0, 0});  // joint 1 accelerated
+  EXPECT_NEAR(both[0], -generalized_inertia(*f, 0), 1e-12 * generalized_inertia(*f, 0));
+  EXPECT_NE(both[1], 0.0);  // M12: joint 2 feels it
+  EXPECT_THROW(motion_load(*make_plant(model_rig("beam"), false), 0, {0, 0}, {0, 0}, {0, 0}), std::invalid_argument);
+}
+
 TEST(Resonances, FingerJointsAgainstTheThesis) {
   // §4.5.2: transformation resonances 3.9 (joint 1) and 13.5 rad/s (joint 2), with both wires
   // of a joint transforming (one MA, one AM). Identical wires make the ratio of the two joints

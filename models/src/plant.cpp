@@ -693,6 +693,11 @@ std::array<double, 2> static_load(const Plant& plant, double t_s, const std::arr
   return wire_plant(plant, "static_load").static_load_at(t_s, x);
 }
 
+std::array<double, 2> motion_load(const Plant& plant, double t_s, const std::array<double, 2>& x,
+                                  const std::array<double, 2>& v, const std::array<double, 2>& a) {
+  return wire_plant(plant, "motion_load").motion_load_at(t_s, x, v, a);
+}
+
 std::array<double, 2> positions(const Plant& plant) {
   return wire_plant(plant, "positions").position();
 }

@@ -62,6 +62,14 @@ class WirePlant : public Plant {
     return static_load(t, x, 1.0);
   }
   std::array<double, 2> position() const { return x_; }
+  /// dynamic_load - static_load - M(x) a: what moving at v, a adds to the load (models::motion_load)
+  std::array<double, 2> motion_load_at(double t, const std::array<double, 2>& x, const std::array<double, 2>& v,
+                                       const std::array<double, 2>& a) const {
+    const std::array<double, 2> d = dynamic_load(t, x, v), s = static_load(t, x, 1.0);
+    const std::array<double, 3> M = inertia(x);
+    if (dof_ == 1) return {d[0] - s[0] - M[0] * a[0], 0.0};
+    return {d[0] - s[0] - M[0] * a[0] - M[1] * a[1], d[1] - s[1] - M[1] * a[0] - M[2] * a[1]};
+  }
 
  protected:
   /// M (1 dof: [M, 0, 0]; 2 dof: [M11, M12, M22])

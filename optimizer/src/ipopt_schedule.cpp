@@ -197,6 +197,9 @@ class WireOutput final : public OutputModel {
   std::vector<md::FreeWireInfo> wires;
   std::vector<std::vector<BranchSpec>> branch;  ///< [wire][k]
   std::vector<double> t, x_other, x_guess;      ///< x_other: the other dof (finger)
+  /// models::motion_load along the reference at each sample (this dof; empty: none): the damping
+  /// and inertia of following it, a constant of the NLP (docs/ipopt.md, "the followable trajectory")
+  std::vector<double> path_load;
 
   std::array<double, 2> full_x(int k, double x) const {
     std::array<double, 2> X{0, 0};
@@ -226,7 +229,7 @@ class WireOutput final : public OutputModel {
       const double h = 1e-7 * std::max(1e-3, std::abs(x));
       const double L0 = md::static_load(*plant, t[k], X)[dof];
       const double L1 = md::static_load(*plant, t[k], full_x(k, x + h))[dof];
-      r += L0;
+      r += L0 + (path_load.empty() ? 0.0 : path_load[k]);
       d += (L1 - L0) / h;
       if (dR_dx) *dR_dx = d;
       return r;
@@ -359,6 +362,8 @@ class ChannelNlp : public Ipopt::TNLP {
     dx_.assign(p.W, std::vector<double>(p.N, 0.0));
   }
   std::vector<std::vector<double>> u_solution;
+  /// the NLP's own output (SI) at its solution: the frozen-branch quasi-static model
+  std::vector<double> model_output;
   WarmStart solution;
   std::string status = "not solved";
   int iterations = 0;
@@ -684,6 +689,8 @@ class ChannelNlp : public Ipopt::TNLP {
                                   "Invalid_Number_Detected", "Too_Few_Degrees_Of_Freedom",
                                   "Invalid_Option", "Out_Of_Memory", "Internal_Error"};
     status = st >= 0 && st <= Ipopt::INTERNAL_ERROR ? names[st] : "Unassigned";
+    evaluate(x);
+    model_output = x_;
     u_solution.assign(p_.W, std::vector<double>(p_.N, 0.0));
     for (int w = 0; w < p_.W; ++w) {
       for (int k = 0; k < p_.N - 1; ++k) u_solution[w][k] = std::max(0.0, x[u_index(w, k)]);
@@ -1236,7 +1243,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   }
   // nothing to gain on the model: the feasible warm start already tracks within a sixth of the
   // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
-  const bool nothing_to_gain = !g_gradient_check && !g_ipopt_check && best_violation == 0 && best_rms < resolution_file / 6.0;
+  const bool nothing_to_gain = !o.solve_within_sensor_resolution && !g_gradient_check && !g_ipopt_check &&
+                               best_violation == 0 && best_rms < resolution_file / 6.0;
   if (nothing_to_gain) {
     res.ipopt_status = "Not_Run_Warm_Start_Within_Sensor_Resolution";
     res.converged = true;
@@ -1257,6 +1265,29 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     return true;
   };
   const auto branch_smoothing = [&] { return one_step ? o.one_step_smoothing : 0.0; };  // classify()
+  // Free wires: what following the reference costs in damping and inertia at each sample
+  // (models::motion_load, velocity and acceleration by central differences of the reference,
+  // one-sided at the ends), a load the quasi-static output balances. Without it the NLP's output
+  // lags the exact simulation's by c v / k on a transformation line (mass: 0.23 um RMS on a
+  // 1.5 mm ramp of 60 s, proportional to the damping and the speed).
+  const auto reference_motion_load = [&](int dof) {
+    const std::size_t n_out = plant->outputs().size();
+    const auto ref_si = [&](std::size_t o2, int k) { return sched.ref[o2][k] / plant->outputs()[o2].file_per_si; };
+    std::vector<double> load(N, 0.0);
+    for (int k = 0; k < N && N >= 3; ++k) {
+      const int c = std::clamp(k, 1, N - 2);  // the centre of the stencil
+      std::array<double, 2> x{0, 0}, v{0, 0}, a{0, 0};
+      for (std::size_t o2 = 0; o2 < n_out && o2 < 2; ++o2) {
+        x[o2] = ref_si(o2, k);
+        v[o2] = (k == 0 ? ref_si(o2, 1) - ref_si(o2, 0)
+                        : k == N - 1 ? ref_si(o2, N - 1) - ref_si(o2, N - 2)
+                                     : 0.5 * (ref_si(o2, k + 1) - ref_si(o2, k - 1))) / dt;
+        a[o2] = (ref_si(o2, c + 1) - 2 * ref_si(o2, c) + ref_si(o2, c - 1)) / (dt * dt);
+      }
+      load[k] = md::motion_load(*plant, sched.time_s[k], x, v, a)[dof];
+    }
+    return load;
+  };
   for (int outer = 0; !nothing_to_gain; ++outer) {
     if (outer >= outer_budget && (o.max_outer_iterations <= 0 || !start_one_step())) break;
     if (one_step) ++res.one_step_outer_iterations;
@@ -1267,6 +1298,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w), branch_smoothing());
     last_branches = branches;
     std::vector<std::vector<double>> next = current;
+    double next_model_rms = 0, next_model_max = 0;  // the NLPs' own predictions, like score()
     bool solved_all = true;
     for (std::size_t gi = 0; gi < groups.size(); ++gi) {
       const OutputGroup& group = groups[gi];
@@ -1324,6 +1356,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
           const int other = 1 - out;
           for (int k = 0; k < N; ++k) wo->x_other.push_back(sched.ref[other][k] / plant->outputs()[other].file_per_si);
         }
+        if (!o.quasi_static_output) wo->path_load = reference_motion_load(out);
         for (int i = 0; i < p.W; ++i) {
           const md::LumpedThermal& th = info[ws[i]].thermal;
           const double a = std::exp(-dt / th.tau_s);  // 2.39 under zero-order hold
@@ -1428,6 +1461,18 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         solved_all = false;
         continue;
       }
+      {
+        double sq = 0;
+        int n = 0;
+        for (int k = 0; k < N; ++k) {
+          if (sched.time_s[k] - sched.time_s[0] < res.preparation_s - 1e-9) continue;
+          const double e = sched.ref[out][k] - nlp->model_output[k] * p.out_scale;
+          sq += e * e;
+          next_model_max = std::max(next_model_max, std::abs(e));
+          ++n;
+        }
+        next_model_rms += n ? std::sqrt(sq / n) : 0.0;
+      }
       for (int i = 0; i < p.W; ++i) std::fill(next[group.slots[i].channel].begin(), next[group.slots[i].channel].end(), 0.0);
       for (int k = 0; k < N; ++k) {
         for (int i = 0; i < p.W; ++i) {
@@ -1458,7 +1503,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     // ends the loop: further outer iterations cannot be told apart on the rig
     // (only between feasible schedules, a first feasible one may well track worse; and only from
     // a wide region, where a small gain is the optimum's and not the region's)
-    const bool negligible = best_violation == 0 && viol == 0 && best_rms - rms < resolution_file / 6.0 &&
+    const bool negligible = !o.solve_within_sensor_resolution && best_violation == 0 && viol == 0 && best_rms - rms < resolution_file / 6.0 &&
                             rho <= kRho0 * (1 + 1e-9);
     if (better) {
       const bool branches_agree = [&] {
@@ -1472,6 +1517,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_violation = viol;
       best_current = current;
       best_run = run;
+      res.model_rms = next_model_rms;
+      res.model_max_abs = next_model_max;
       rho *= kShrink;
       rejected_in_a_row = 0;
       if (branches_agree || negligible) {
@@ -1554,6 +1601,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_rms = warm_rms;
       best_max = warm_max;
       best_violation = warm_violation;
+      res.model_rms = res.model_max_abs = kNaN;  // the written schedule is no solve's
     }
     sched.metadata["pi_reference"] = res.pi_reference;
     sched.metadata["schedule"] =
