@@ -372,11 +372,11 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   // A ramp of 1.5 mm over 60 s the model can follow exactly: the wire heated along its MA line
   // from a hold at 7.5 mm, smooth at both ends (a half cosine), within the rig's limits. The
   // solve is forced (the thesis open loop is already within 0.23 um, a sixth of the LVDT's 6 um,
-  // where the schedule is written as it is). What the quasi-static NLP left was the mass's
-  // damping lag c v / k on the transformation line (proportional to the damping and the speed,
-  // docs/ipopt.md); the reference's motion load removes it. Not solver tolerance: the frozen
-  // branch at the hold's end (inside the loop by xi = 4e-6) keeps ~20 nm at the ramp's start.
-  const md::Rig r = model("mass");
+  // where the schedule is written as it is). The NLP's own prediction reaches solver tolerance;
+  // the exact simulation stays nanometres off, most of it the plant's own integration step
+  // (docs/ipopt.md, "the followable trajectory"). Without the reference's motion load the
+  // quasi-static NLP cannot improve on the open loop, which lags by the mass's damping, c v / k.
+  md::Rig r = model("mass");
   const double dt = 1.0 / r.sample_rate_Hz;
   DesiredMotion m;
   m.outputs_si.assign(1, {});
@@ -388,17 +388,22 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   IpoptOptions o;
   o.solve_within_sensor_resolution = true;
   const IpoptResult res = ipopt_schedule(r, m, o);
-  o.quasi_static_output = true;
-  const IpoptResult qs = ipopt_schedule(r, m, o);
+  IpoptOptions qo = o;
+  qo.quasi_static_output = true;
+  const IpoptResult qs = ipopt_schedule(r, m, qo);
+  md::Rig coarse = r;  // the plant integrated at twice its step (rig file: 1e-4 s)
+  coarse.internal_step_s = 2 * r.internal_step_s;
+  const IpoptResult cr = ipopt_schedule(coarse, m, o);
   std::printf("[ ipopt ] followable ramp: predicted RMS %.3g mm, max %.3g (the NLP's own: %.3g, %.3g); "
-              "quasi-static NLP %.3g, max %.3g; thesis open loop %.3g\n",
-              res.predicted_rms, res.predicted_max_abs, res.model_rms, res.model_max_abs, qs.predicted_rms,
-              qs.predicted_max_abs, res.inverse_rms);
+              "plant step x2: %.3g, max %.3g; quasi-static NLP %.3g, max %.3g; thesis open loop %.3g\n",
+              res.predicted_rms, res.predicted_max_abs, res.model_rms, res.model_max_abs, cr.predicted_rms,
+              cr.predicted_max_abs, qs.predicted_rms, qs.predicted_max_abs, res.inverse_rms);
   expect_within_rig_limits(r, res);
-  EXPECT_EQ(res.ipopt_status, "Success");
-  EXPECT_LT(res.predicted_max_abs, 1e-4);  // 0.1 um: a sixtieth of the LVDT
-  EXPECT_LT(res.model_max_abs, 1e-4);
-  EXPECT_LT(res.predicted_rms, qs.predicted_rms / 20);  // the damping lag removed
+  EXPECT_TRUE(res.converged);
+  EXPECT_LT(res.model_max_abs, 1e-6);      // 1 nm: the NLP at solver tolerance on its own model
+  EXPECT_LT(res.predicted_max_abs, 1e-5);  // 10 nm on the exact simulation: a six-hundredth of the LVDT
+  EXPECT_GT(cr.predicted_rms, 1.3 * res.predicted_rms);  // what is left grows with the plant's step
+  EXPECT_LT(res.predicted_rms, qs.predicted_rms / 20);   // the damping lag removed
 }
 
 TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinTheSensorResolution) {

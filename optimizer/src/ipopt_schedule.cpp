@@ -802,6 +802,25 @@ std::vector<BranchSpec> classify(const ModelRun& run, int wire, double one_step_
     }
     b[k] = s;
   }
+  // A wire at rest just inside the loop (a hold after a transformation), that goes on with the
+  // same transformation: its samples are put on that line, so that the NLP can start the
+  // transformation earlier by heating (or cooling) a little more; frozen elastic, it could not
+  // move the output there at all. The model is off by the gap at the accepted schedule, judged by
+  // the exact simulation. (Mass, a followable ramp from a hold inside the loop by xi = 4e-6:
+  // the NLP's own error 26.5 -> 0.041 nm at most, the exact simulation's 22.5 -> 6.0 nm.)
+  constexpr double kLineGap = 1e-5;
+  for (std::size_t k = 0; k < b.size() && one_step_smoothing <= 0; ++k) {
+    const md::WireReport& w = run.wires[k][wire];
+    if (b[k].kind != BranchSpec::elastic || !(w.m > 1e-9 && w.m < 1 - 1e-9)) continue;  // pure phases: no line
+    const double line = w.xi < 0.5 ? 0.0 : 1.0;
+    if (std::abs(w.xi - line) > kLineGap) continue;
+    std::size_t j = k + 1;
+    while (j < b.size() && b[j].kind == BranchSpec::elastic && std::abs(run.wires[j][wire].xi - line) <= kLineGap) ++j;
+    if (j < b.size() && b[j].kind == BranchSpec::transformation && b[j].fixed == line) {
+      for (std::size_t i = k; i < j; ++i) b[i] = b[j];
+    }
+    k = j;
+  }
   return b;
 }
 
