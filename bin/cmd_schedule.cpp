@@ -163,8 +163,8 @@ void run_schedule_cmd(const ScheduleOptions& o) {
                   {"predicted_max_abs", ip.predicted_max_abs},
                   {"inverse_model_rms", ip.inverse_rms},
                   // the NLP's own (quasi-static, frozen-branch) prediction of its accepted solve
-                  {"nlp_model_rms", std::isfinite(ip.model_rms) ? nlohmann::ordered_json(ip.model_rms) : nlohmann::ordered_json(nullptr)},
-                  {"nlp_model_max_abs", std::isfinite(ip.model_max_abs) ? nlohmann::ordered_json(ip.model_max_abs) : nlohmann::ordered_json(nullptr)},
+                  {"nlp_model_rms", std::isfinite(ip.nlp_model_rms) ? nlohmann::ordered_json(ip.nlp_model_rms) : nlohmann::ordered_json(nullptr)},
+                  {"nlp_model_max_abs", std::isfinite(ip.nlp_model_max_abs) ? nlohmann::ordered_json(ip.nlp_model_max_abs) : nlohmann::ordered_json(nullptr)},
                   {"active", {{"current_max", ip.active_current_max},
                               {"current_zero", ip.active_current_zero},
                               {"temperature_max", ip.active_temperature},

@@ -59,12 +59,16 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_FALSE(j["ipopt"]["started_from_closed_loop"].get<bool>());   // opt-in
   EXPECT_EQ(j["ipopt"]["closed_loop_start_rms"].get<double>(), 0.0);
   EXPECT_EQ(j["ipopt"]["linear_solver"], "ldl");  // the wire rigs' (docs/ipopt.md, Speed)
-  // the NLP's own prediction: a number where a solve's schedule is written, null where not
+  // the NLP's own prediction: numbers where a solve's schedule is written, null where not
+  const auto& nlp_rms = j["ipopt"]["nlp_model_rms"];
+  const auto& nlp_max = j["ipopt"]["nlp_model_max_abs"];
+  EXPECT_EQ(nlp_rms.is_null(), nlp_max.is_null());
   if (j["ipopt"]["kept_warm_start"].get<bool>()) {
-    EXPECT_TRUE(j["ipopt"]["nlp_model_rms"].is_null());
-  } else {
-    EXPECT_GE(j["ipopt"]["nlp_model_rms"].get<double>(), 0.0);
-    EXPECT_GE(j["ipopt"]["nlp_model_max_abs"].get<double>(), j["ipopt"]["nlp_model_rms"].get<double>());
+    EXPECT_TRUE(nlp_rms.is_null());
+  }
+  if (!nlp_rms.is_null() && !nlp_max.is_null()) {
+    EXPECT_GE(nlp_rms.get<double>(), 0.0);
+    EXPECT_GE(nlp_max.get<double>(), nlp_rms.get<double>());
   }
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
@@ -182,6 +186,7 @@ TEST_F(CliSchedule, IpoptBeamScheduleKeepsTheSustainedCurrent) {
   EXPECT_EQ(j["ipopt"]["status"], "Not_Run_Warm_Start_Within_Sensor_Resolution");
   EXPECT_EQ(j["ipopt"]["linear_solver"], "none");
   EXPECT_TRUE(j["ipopt"]["nlp_model_rms"].is_null());  // no NLP solved
+  EXPECT_TRUE(j["ipopt"]["nlp_model_max_abs"].is_null());
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("max_sustained_current_A"), "0.7");
 }

@@ -389,33 +389,38 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   o.solve_within_sensor_resolution = true;
   const IpoptResult res = ipopt_schedule(r, m, o);
   IpoptOptions qo = o;
-  qo.quasi_static_output = true;
+  qo.without_motion_load = true;
   const IpoptResult qs = ipopt_schedule(r, m, qo);
   md::Rig coarse = r;  // the plant integrated at twice its step (rig file: 1e-4 s)
   coarse.internal_step_s = 2 * r.internal_step_s;
   const IpoptResult cr = ipopt_schedule(coarse, m, o);
   std::printf("[ ipopt ] followable ramp: predicted RMS %.3g mm, max %.3g (the NLP's own: %.3g, %.3g); "
               "plant step x2: %.3g, max %.3g; quasi-static NLP %.3g, max %.3g; thesis open loop %.3g\n",
-              res.predicted_rms, res.predicted_max_abs, res.model_rms, res.model_max_abs, cr.predicted_rms,
+              res.predicted_rms, res.predicted_max_abs, res.nlp_model_rms, res.nlp_model_max_abs, cr.predicted_rms,
               cr.predicted_max_abs, qs.predicted_rms, qs.predicted_max_abs, res.inverse_rms);
   expect_within_rig_limits(r, res);
   EXPECT_TRUE(res.converged);
-  EXPECT_LT(res.model_max_abs, 1e-6);      // 1 nm: the NLP at solver tolerance on its own model
+  EXPECT_LT(res.nlp_model_max_abs, 1e-6);      // 1 nm: the NLP at solver tolerance on its own model
   EXPECT_LT(res.predicted_max_abs, 1e-5);  // 10 nm on the exact simulation: a six-hundredth of the LVDT
   EXPECT_GT(cr.predicted_rms, 1.3 * res.predicted_rms);  // what is left grows with the plant's step
   EXPECT_LT(res.predicted_rms, qs.predicted_rms / 20);   // the damping lag removed
 }
 
 TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinTheSensorResolution) {
-  // a slow sinusoid the model can follow, reversing on the MA line (the loop crossed by cooling):
-  // within the LVDT's resolution (6 um); the frozen branches' entry into the AM line keeps ~2 um
-  // (docs/ipopt.md, "the followable trajectory")
+  // a slow sinusoid the model can follow, reversing on the MA line (the loop crossed by cooling),
+  // the solve forced: within the LVDT's resolution (6 um), not at solver tolerance: the frozen
+  // branches' entry into the AM line keeps micrometres (docs/ipopt.md, "the followable trajectory")
   md::Rig r = model("mass");
   r.limits.max_current_A = 10;
   IpoptOptions o;
   o.max_outer_iterations = 2;
+  o.solve_within_sensor_resolution = true;
   const IpoptResult res = ipopt_schedule(r, sine(r, 6e-3, 1.5e-3, 200, 100), o);
-  std::printf("[ ipopt ] slow sinusoid: predicted max |error| %.3g mm\n", res.predicted_max_abs);
+  std::printf("[ ipopt ] slow sinusoid: predicted RMS %.3g mm, max %.3g (the NLP's own: %.3g, %.3g; thesis open "
+              "loop RMS %.3g)\n",
+              res.predicted_rms, res.predicted_max_abs, res.nlp_model_rms, res.nlp_model_max_abs, res.inverse_rms);
+  ASSERT_TRUE(std::isfinite(res.nlp_model_max_abs));  // a solve was accepted
+  EXPECT_LT(res.predicted_rms, res.inverse_rms);
   EXPECT_LT(res.predicted_max_abs, 0.006);
 }
 

@@ -486,6 +486,34 @@ void heat_until(Plant& p, Currents currents, int w, double m_target) {
   ASSERT_LT(wires(p)[w].xi, 1e-9);  // on the MA side
 }
 
+TEST(MotionLoad, IsTheDampingAndInertiaOfThePath) {
+  // mass rig: -c v - M a (3.1 with damping); zero at rest; the finger couples its joints through M
+  const Rig r = model_rig("mass");
+  const auto p = make_plant(r, false);
+  const std::array<double, 2> x = positions(*p);
+  EXPECT_EQ(motion_load(*p, 0, x, {0, 0}, {0, 0})[0], 0.0);
+  const double v = 1e-3, a = 2e-3;
+  const double expected = -r.damping_N_s_per_m * v - r.mass_kg * a;  // (static - c v) - static: rounding of the load
+  EXPECT_NEAR(motion_load(*p, 0, x, {v, 0}, {a, 0})[0], expected, 1e-12 * r.mass_kg * 9.81);
+  const auto f = make_plant(model_rig("finger"), false);
+  const std::array<double, 2> q = positions(*f);
+  EXPECT_NEAR(motion_load(*f, 0, q, {0, 0}, {0, 0})[0], 0.0, 1e-15);
+  const std::array<double, 2> a1 = motion_load(*f, 0, q, {0, 0}, {1.0, 0});  // joint 1 accelerated
+  const std::array<double, 2> a2 = motion_load(*f, 0, q, {0, 0}, {0, 1.0});  // joint 2
+  EXPECT_NEAR(a1[0], -generalized_inertia(*f, 0), 1e-12 * generalized_inertia(*f, 0));
+  EXPECT_NEAR(a2[1], -generalized_inertia(*f, 1), 1e-12 * generalized_inertia(*f, 1));
+  EXPECT_NE(a1[1], 0.0);                                  // M12: joint 2 feels joint 1's
+  EXPECT_NEAR(a1[1], a2[0], 1e-12 * std::abs(a1[1]));     // M is symmetric
+  // velocity terms (4.4: damping, linear in v, and Coriolis, quadratic): they oppose a slow
+  // motion and are linear in it to first order
+  const double eps = 1e-4;  // rad/s
+  const std::array<double, 2> v1 = motion_load(*f, 0, q, {eps, 0}, {0, 0});
+  const std::array<double, 2> v2 = motion_load(*f, 0, q, {2 * eps, 0}, {0, 0});
+  EXPECT_LT(v1[0], 0.0);
+  EXPECT_NEAR(v2[0], 2 * v1[0], 1e-2 * std::abs(v1[0]));
+  EXPECT_THROW(motion_load(*make_plant(model_rig("beam"), false), 0, {0, 0}, {0, 0}, {0, 0}), std::invalid_argument);
+}
+
 TEST(Resonances, TranslationalRigsMatchTheThesis) {
   // Linearised frequencies extracted from the plants: elastic at rest (both directions
   // elastic), transformation while heating moves the wire along its MA side (stiffness
@@ -517,24 +545,6 @@ TEST(Resonances, TranslationalRigsMatchTheThesis) {
     RecordProperty("bias_elastic_rad_per_s", std::to_string(el));
     RecordProperty("bias_transformation_rad_per_s", std::to_string(tr));
   }
-}
-
-TEST(MotionLoad, IsTheDampingAndInertiaOfThePath) {
-  // mass rig: -c v - M a (3.1 with damping); zero at rest; the finger couples its joints through M
-  const Rig r = model_rig("mass");
-  const auto p = make_plant(r, false);
-  const std::array<double, 2> x = positions(*p);
-  EXPECT_EQ(motion_load(*p, 0, x, {0, 0}, {0, 0})[0], 0.0);
-  const double v = 1e-3, a = 2e-3;
-  const double expected = -r.damping_N_s_per_m * v - r.mass_kg * a;  // (static - c v) - static: rounding of the load
-  EXPECT_NEAR(motion_load(*p, 0, x, {v, 0}, {a, 0})[0], expected, 1e-12 * r.mass_kg * 9.81);
-  const auto f = make_plant(model_rig("finger"), false);
-  const std::array<double, 2> q = positions(*f);
-  EXPECT_NEAR(motion_load(*f, 0, q, {0, 0}, {0, 0})[0], 0.0, 1e-15);
-  const std::array<double, 2> both = motion_load(*f, 0, q, {0, 0}, {1.0, 0});  // joint 1 accelerated
-  EXPECT_NEAR(both[0], -generalized_inertia(*f, 0), 1e-12 * generalized_inertia(*f, 0));
-  EXPECT_NE(both[1], 0.0);  // M12: joint 2 feels it
-  EXPECT_THROW(motion_load(*make_plant(model_rig("beam"), false), 0, {0, 0}, {0, 0}, {0, 0}), std::invalid_argument);
 }
 
 TEST(Resonances, FingerJointsAgainstTheThesis) {

@@ -258,6 +258,27 @@ TEST(Trajectory, CheckRefusesBadTables) {
       "3 values, expected 11");
 }
 
+TEST(TrajectoryDerivative, SecondDifferencesAreExactForQuadraticsAndSecondOrderOnAUniformGrid) {
+  // the three-point second difference: exact for degree 2 on any grid, the ends included
+  const std::vector<double> t = {0.0, 0.1, 0.35, 0.4, 0.9, 1.0, 1.6};
+  std::vector<double> y;
+  for (double x : t) y.push_back(3 * x * x - 2 * x + 1);
+  for (double d : tr::second_differences(t, y)) EXPECT_NEAR(d, 6.0, 1e-8);
+  // sin on a uniform grid: the error falls fourfold when the step halves (inside)
+  const auto max_error = [](int n) {
+    std::vector<double> tu, yu;
+    for (int k = 0; k <= n; ++k) tu.push_back(1.0 * k / n), yu.push_back(std::sin(3 * tu.back()));
+    const std::vector<double> d = tr::second_differences(tu, yu);
+    double e = 0;
+    for (int k = 1; k < n; ++k) e = std::max(e, std::abs(d[k] + 9 * std::sin(3 * tu[k])));
+    return e;
+  };
+  EXPECT_NEAR(max_error(40) / max_error(80), 4.0, 0.05);
+  EXPECT_THROW(tr::second_differences({0.0, 1.0}, {1, 2}), tr::TrajectoryError);
+  EXPECT_THROW(tr::second_differences({0.0, 1.0, 1.0}, {1, 2, 3}), tr::TrajectoryError);
+  EXPECT_THROW(tr::second_differences({0.0, 1.0, 2.0}, {1, 2}), tr::TrajectoryError);
+}
+
 TEST(TrajectoryDerivative, CentralDifferencesAreExactForQuadraticsOnANonUniformGrid) {
   // Three-point formulas are exact for polynomials of degree 2 (rounding: 1e-10).
   const std::vector<double> t = {0.0, 0.1, 0.35, 0.4, 0.9, 1.0, 1.6};

@@ -5,6 +5,7 @@
 #include <smactl/optimizer/kkt_ldl.hpp>
 #include <smactl/runtime/closed_loop.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/trajectory.hpp>
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
@@ -188,8 +189,8 @@ class OutputModel {
   virtual double equilibrium(int k, const double* theta, double* dx_dtheta, double guess) const = 0;
 };
 
-/// Wire rigs: the equilibrium of the wires' forces with the static load (implicit function
-/// theorem on R(x, theta) = sum -G f + L = 0).
+/// Wire rigs: the equilibrium of the wires' forces with the static load and the reference's
+/// motion load (implicit function theorem on R(x, theta) = sum -G f + L(x) + path_load = 0).
 class WireOutput final : public OutputModel {
  public:
   const md::Plant* plant = nullptr;
@@ -819,7 +820,7 @@ std::vector<BranchSpec> classify(const ModelRun& run, int wire, double one_step_
     if (j < b.size() && b[j].kind == BranchSpec::transformation && b[j].fixed == line) {
       for (std::size_t i = k; i < j; ++i) b[i] = b[j];
     }
-    k = j;
+    k = j - 1;  // j starts a run of its own (the loop's ++k)
   }
   return b;
 }
@@ -1285,28 +1286,32 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   };
   const auto branch_smoothing = [&] { return one_step ? o.one_step_smoothing : 0.0; };  // classify()
   // Free wires: what following the reference costs in damping and inertia at each sample
-  // (models::motion_load, velocity and acceleration by central differences of the reference,
-  // one-sided at the ends), a load the quasi-static output balances. Without it the NLP's output
-  // lags the exact simulation's by c v / k on a transformation line (mass: 0.23 um RMS on a
-  // 1.5 mm ramp of 60 s, proportional to the damping and the speed).
-  const auto reference_motion_load = [&](int dof) {
-    const std::size_t n_out = plant->outputs().size();
-    const auto ref_si = [&](std::size_t o2, int k) { return sched.ref[o2][k] / plant->outputs()[o2].file_per_si; };
-    std::vector<double> load(N, 0.0);
-    for (int k = 0; k < N && N >= 3; ++k) {
-      const int c = std::clamp(k, 1, N - 2);  // the centre of the stencil
-      std::array<double, 2> x{0, 0}, v{0, 0}, a{0, 0};
-      for (std::size_t o2 = 0; o2 < n_out && o2 < 2; ++o2) {
-        x[o2] = ref_si(o2, k);
-        v[o2] = (k == 0 ? ref_si(o2, 1) - ref_si(o2, 0)
-                        : k == N - 1 ? ref_si(o2, N - 1) - ref_si(o2, N - 2)
-                                     : 0.5 * (ref_si(o2, k + 1) - ref_si(o2, k - 1))) / dt;
-        a[o2] = (ref_si(o2, c + 1) - 2 * ref_si(o2, c) + ref_si(o2, c - 1)) / (dt * dt);
-      }
-      load[k] = md::motion_load(*plant, sched.time_s[k], x, v, a)[dof];
+  // (models::motion_load; velocity and acceleration of the reference by trajectories::
+  // central_differences and second_differences), a load the quasi-static output balances.
+  // (The acceleration as the central difference of the velocity, a five-point stencil, spread
+  // the corners of sawtooth and block waves over more samples: the per-wire differential's
+  // sawtooth at 5 s 0.122 -> 0.452 mm in the tracking table.)
+  // Without it the NLP's output lags the exact simulation's by c v / k on a transformation line
+  // (mass: 0.231 um RMS on a followable 1.5 mm ramp of 60 s, proportional to the damping and the
+  // speed). At a block wave's step it is an impulse of the motion asked for (about 1 N on the
+  // mass, 6 % of its weight, for a sample or two), not of the motion made.
+  std::vector<std::vector<double>> reference_motion_load;  // [output][k], N or N m
+  if (!beam && !o.without_motion_load && N >= 3) {
+    const std::size_t n_out = std::min<std::size_t>(plant->outputs().size(), 2);
+    std::vector<std::vector<double>> x(n_out), v(n_out), a(n_out);
+    for (std::size_t o2 = 0; o2 < n_out; ++o2) {
+      for (int k = 0; k < N; ++k) x[o2].push_back(sched.ref[o2][k] / plant->outputs()[o2].file_per_si);
+      v[o2] = tr::central_differences(sched.time_s, x[o2]);
+      a[o2] = tr::second_differences(sched.time_s, x[o2]);
     }
-    return load;
-  };
+    reference_motion_load.assign(n_out, std::vector<double>(N, 0.0));
+    for (int k = 0; k < N; ++k) {
+      std::array<double, 2> xk{0, 0}, vk{0, 0}, ak{0, 0};
+      for (std::size_t o2 = 0; o2 < n_out; ++o2) xk[o2] = x[o2][k], vk[o2] = v[o2][k], ak[o2] = a[o2][k];
+      const std::array<double, 2> load = md::motion_load(*plant, sched.time_s[k], xk, vk, ak);
+      for (std::size_t o2 = 0; o2 < n_out; ++o2) reference_motion_load[o2][k] = load[o2];
+    }
+  }
   for (int outer = 0; !nothing_to_gain; ++outer) {
     if (outer >= outer_budget && (o.max_outer_iterations <= 0 || !start_one_step())) break;
     if (one_step) ++res.one_step_outer_iterations;
@@ -1375,7 +1380,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
           const int other = 1 - out;
           for (int k = 0; k < N; ++k) wo->x_other.push_back(sched.ref[other][k] / plant->outputs()[other].file_per_si);
         }
-        if (!o.quasi_static_output) wo->path_load = reference_motion_load(out);
+        if (!reference_motion_load.empty()) wo->path_load = reference_motion_load[out];
         for (int i = 0; i < p.W; ++i) {
           const md::LumpedThermal& th = info[ws[i]].thermal;
           const double a = std::exp(-dt / th.tau_s);  // 2.39 under zero-order hold
@@ -1536,8 +1541,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_violation = viol;
       best_current = current;
       best_run = run;
-      res.model_rms = next_model_rms;
-      res.model_max_abs = next_model_max;
+      res.nlp_model_rms = next_model_rms;
+      res.nlp_model_max_abs = next_model_max;
       rho *= kShrink;
       rejected_in_a_row = 0;
       if (branches_agree || negligible) {
@@ -1620,7 +1625,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_rms = warm_rms;
       best_max = warm_max;
       best_violation = warm_violation;
-      res.model_rms = res.model_max_abs = kNaN;  // the written schedule is no solve's
+      res.nlp_model_rms = res.nlp_model_max_abs = kNaN;  // the written schedule is no solve's
     }
     sched.metadata["pi_reference"] = res.pi_reference;
     sched.metadata["schedule"] =

@@ -677,24 +677,33 @@ Trajectory frame_trajectory(FrameShape s, const Waveform& psi_d_per_m, double du
 
 // --------------------------------------------------------------------------- derivatives
 
-std::vector<double> central_differences(const std::vector<double>& time_s,
-                                        const std::vector<double>& y) {
+namespace {
+/// The checks both difference schemes make, naming `what` in the message.
+void check_difference_grid(const char* what, const std::vector<double>& time_s,
+                           const std::vector<double>& y, std::size_t min_samples) {
   const std::size_t n = time_s.size();
   if (y.size() != n) {
-    throw TrajectoryError("central differences: " + std::to_string(y.size()) +
+    throw TrajectoryError(std::string(what) + ": " + std::to_string(y.size()) +
                           " values, expected " + std::to_string(n) + " (one per time)");
   }
-  if (n < 2) {
-    throw TrajectoryError("central differences: need at least two samples, got " +
-                          std::to_string(n));
+  if (n < min_samples) {
+    throw TrajectoryError(std::string(what) + ": need at least " + std::to_string(min_samples) +
+                          " samples, got " + std::to_string(n));
   }
   for (std::size_t k = 1; k < n; ++k) {
     if (!(time_s[k] > time_s[k - 1])) {
-      throw TrajectoryError("central differences: time_s[" + std::to_string(k) +
+      throw TrajectoryError(std::string(what) + ": time_s[" + std::to_string(k) +
                             "] = " + num(time_s[k]) + " is not after time_s[" +
                             std::to_string(k - 1) + "] = " + num(time_s[k - 1]));
     }
   }
+}
+}  // namespace
+
+std::vector<double> central_differences(const std::vector<double>& time_s,
+                                        const std::vector<double>& y) {
+  check_difference_grid("central differences", time_s, y, 2);
+  const std::size_t n = time_s.size();
   std::vector<double> d(n);
   if (n == 2) {
     d[0] = d[1] = (y[1] - y[0]) / (time_s[1] - time_s[0]);
@@ -714,6 +723,19 @@ std::vector<double> central_differences(const std::vector<double>& time_s,
     const double h1 = time_s[n - 2] - time_s[n - 3], h2 = time_s[n - 1] - time_s[n - 2];
     d[n - 1] = h2 / (h1 * (h1 + h2)) * y[n - 3] - (h1 + h2) / (h1 * h2) * y[n - 2] +
                (h1 + 2.0 * h2) / (h2 * (h1 + h2)) * y[n - 1];
+  }
+  return d;
+}
+
+std::vector<double> second_differences(const std::vector<double>& time_s,
+                                       const std::vector<double>& y) {
+  check_difference_grid("second differences", time_s, y, 3);
+  const std::size_t n = time_s.size();
+  std::vector<double> d(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t c = std::clamp<std::size_t>(k, 1, n - 2);  // the ends take their neighbour's
+    const double h1 = time_s[c] - time_s[c - 1], h2 = time_s[c + 1] - time_s[c];
+    d[k] = 2.0 * (y[c - 1] / (h1 * (h1 + h2)) - y[c] / (h1 * h2) + y[c + 1] / (h2 * (h1 + h2)));
   }
   return d;
 }

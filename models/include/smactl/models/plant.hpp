@@ -117,8 +117,9 @@ std::vector<FreeWireInfo> free_wires(const Plant& plant);
 /// gravity, springs, a rig's tip load (N for q, N m for phi).
 std::array<double, 2> static_load(const Plant& plant, double t_s, const std::array<double, 2>& x);
 /// What moving along a path adds to static_load at position x, velocity v (m/s, rad/s) and
-/// acceleration a: the damping and velocity terms less the inertia M(x) a, so that the wires'
-/// generalised force balances static_load + motion_load (N for q, N m for phi; zero at rest).
+/// acceleration a (m/s^2, rad/s^2): the damping and velocity terms less the inertia M(x) a
+/// (3.1 with the rig's damping; the finger's 4.4), so that the wires' generalised force balances
+/// static_load + motion_load (N for q, N m for phi; zero at rest).
 std::array<double, 2> motion_load(const Plant& plant, double t_s, const std::array<double, 2>& x,
                                   const std::array<double, 2>& v, const std::array<double, 2>& a);
 /// Green-Lagrange strain of a wire embedded in a beam at offset_m from the neutral axis

@@ -65,11 +65,12 @@ struct IpoptOptions {
   /// learning), where that is feasible and tracks better in open loop than the open loop itself
   bool closed_loop_warm_start = false;
   /// solve even where the warm start already tracks within a sixth of the sensor resolution on
-  /// the model (by default it is written as it is: nothing to gain on the rig); tests and studies
+  /// the model (by default it is written as it is: nothing to gain on the rig), and go on past
+  /// outer iterations that gain less than that (the negligible-gain stop); tests and studies
   bool solve_within_sensor_resolution = false;
   /// wire rigs: the NLP's output balances the static load only, without the damping and inertia
   /// of following the reference (models::motion_load); for comparisons
-  bool quasi_static_output = false;
+  bool without_motion_load = false;
   bool verbose = false;
 };
 
@@ -90,12 +91,15 @@ struct IpoptResult {
   double predicted_rms = 0, predicted_max_abs = 0;   ///< exact model simulation, file units
   double inverse_rms = 0;           ///< the same for the warm start (the thesis open loop)
   /// The NLP's own prediction for the accepted schedule's solve: its frozen-branch quasi-static
-  /// output against the reference, RMS and max after the preparation, file units, summed over
-  /// outputs like predicted_rms; NaN where no solve was accepted. What separates it from
-  /// predicted_rms is what the NLP leaves out: on the wire rigs the mass's inertia and damping
-  /// (docs/ipopt.md, "the followable trajectory").
-  double model_rms = std::numeric_limits<double>::quiet_NaN();
-  double model_max_abs = std::numeric_limits<double>::quiet_NaN();
+  /// output against the reference at the NLP's solution (before the currents are clamped to
+  /// the limits and the allowed wire), RMS and max after the preparation, file units, summed
+  /// over outputs like predicted_rms; NaN where no solve was accepted or the warm start is
+  /// written. What separates it from predicted_rms is what the NLP leaves out: the branch
+  /// switches within a solve, the motion made instead of the reference's (wire rigs: its
+  /// damping and inertia), the plant's own integration step (docs/ipopt.md, "the followable
+  /// trajectory").
+  double nlp_model_rms = std::numeric_limits<double>::quiet_NaN();
+  double nlp_model_max_abs = std::numeric_limits<double>::quiet_NaN();
   int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0,
       active_sustained = 0;
   /// the limits the schedule keeps (the rig's, or the options'); without a sustained-current

@@ -226,6 +226,12 @@ Trajectory frame_trajectory(FrameShape s, const Waveform& psi_d_per_m, double du
 /// fewer than two samples or time does not increase.
 std::vector<double> central_differences(const std::vector<double>& time_s,
                                         const std::vector<double>& y);
+/// d2y/dt2 by the three-point second difference on a possibly non-uniform grid (exact for
+/// quadratics; O(h) where the grid is not uniform, O(h^2) where it is); each end takes its
+/// neighbour's value. Throws TrajectoryError like central_differences, or with fewer than three
+/// samples.
+std::vector<double> second_differences(const std::vector<double>& time_s,
+                                       const std::vector<double>& y);
 /// central_differences of every column: result[c][row], in the column's unit per s.
 std::vector<std::vector<double>> time_derivatives(const Trajectory& t);
 
