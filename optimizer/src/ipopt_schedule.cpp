@@ -849,22 +849,27 @@ double violation(const ModelRun& run, const std::vector<std::vector<double>>& cu
   return std::max(v, 0.0);
 }
 
+/// RMS and max of ref - y_scale * y over one output's samples after the preparation segment,
+/// added to rms and maxed into mx (the scoring of every prediction here, score() and the NLP's own).
+void add_tracking_error(const tr::Schedule& s, std::size_t output, const std::vector<double>& y, double y_scale,
+                        double prep_s, double& rms, double& mx) {
+  double sq = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < s.rows(); ++k) {
+    if (s.time_s[k] - s.time_s[0] < prep_s - 1e-9) continue;
+    const double e = s.ref[output][k] - y_scale * y[k];
+    sq += e * e;
+    mx = std::max(mx, std::abs(e));
+    ++n;
+  }
+  rms += n ? std::sqrt(sq / n) : 0.0;
+}
+
 /// RMS and max of ref - prediction after the preparation segment, summed over outputs.
 void score(const tr::Schedule& s, const ModelRun& run, double prep_s, double& rms, double& mx) {
   rms = 0;
   mx = 0;
-  for (std::size_t o = 0; o < s.ref.size(); ++o) {
-    double sq = 0;
-    int n = 0;
-    for (std::size_t k = 0; k < s.rows(); ++k) {
-      if (s.time_s[k] - s.time_s[0] < prep_s - 1e-9) continue;
-      const double e = s.ref[o][k] - run.y[o][k];
-      sq += e * e;
-      mx = std::max(mx, std::abs(e));
-      ++n;
-    }
-    rms += n ? std::sqrt(sq / n) : 0.0;
-  }
+  for (std::size_t o = 0; o < s.ref.size(); ++o) add_tracking_error(s, o, run.y[o], 1.0, prep_s, rms, mx);
 }
 
 thread_local double* g_gradient_check = nullptr;  // set by ipopt_gradient_check
@@ -1485,18 +1490,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         solved_all = false;
         continue;
       }
-      {
-        double sq = 0;
-        int n = 0;
-        for (int k = 0; k < N; ++k) {
-          if (sched.time_s[k] - sched.time_s[0] < res.preparation_s - 1e-9) continue;
-          const double e = sched.ref[out][k] - nlp->model_output[k] * p.out_scale;
-          sq += e * e;
-          next_model_max = std::max(next_model_max, std::abs(e));
-          ++n;
-        }
-        next_model_rms += n ? std::sqrt(sq / n) : 0.0;
-      }
+      add_tracking_error(sched, out, nlp->model_output, p.out_scale, res.preparation_s, next_model_rms, next_model_max);
       for (int i = 0; i < p.W; ++i) std::fill(next[group.slots[i].channel].begin(), next[group.slots[i].channel].end(), 0.0);
       for (int k = 0; k < N; ++k) {
         for (int i = 0; i < p.W; ++i) {
