@@ -1,3 +1,4 @@
+find_package(Threads REQUIRED)  # ipopt_schedule.cpp: the closed-loop runs on two threads
 add_library(smactl_optimizer src/material_design.cpp src/linear_models.cpp src/inverse_model.cpp
   src/pi_tuning.cpp src/ipopt_schedule.cpp)
 add_library(smactl::optimizer ALIAS smactl_optimizer)
@@ -5,7 +6,7 @@ target_include_directories(smactl_optimizer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 # runtime_sim (runtime/CMakeLists.txt, processed later) for tuning on the simulated rig:
 # pi_tuning.hpp uses its ControllerMode, hence PUBLIC.
 target_link_libraries(smactl_optimizer PUBLIC smactl::trajectories smactl::runtime_sim
-  PRIVATE NLopt::nlopt PkgConfig::IPOPT)
+  PRIVATE NLopt::nlopt PkgConfig::IPOPT Threads::Threads)
 
 # The LDL^T solver Ipopt loads through its Pardiso interface (kkt_ldl.cpp): a shared library
 # named libpardiso.so, because Ipopt 3.11's loader dlopen()s that name at every solve, which finds

@@ -422,7 +422,7 @@ InverseResult inverse_schedule(const md::Rig& rig, const DesiredMotion& motion,
   s.pred.assign(s.pred_columns.size(), {});
   std::vector<double> y(n_out), I(s.channels.size());
   std::vector<md::WireReport> wr(plant->wire_names().size());
-  for (std::size_t k = 0; k < s.time_s.size(); ++k) {
+  for (std::size_t k = 0; o.predict && k < s.time_s.size(); ++k) {
     plant->outputs_si(y);
     plant->wire_reports(wr);
     for (std::size_t i = 0; i < n_out; ++i) s.pred[i].push_back(y[i] * plant->outputs()[i].file_per_si);

@@ -19,12 +19,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <future>
 #include <iostream>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace smactl::optimizer {
 
@@ -1013,6 +1016,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   IpoptResult res;
   InverseOptions io;
   io.preparation_s = o.preparation_s;
+  io.predict = false;  // run_model below, which also keeps the wires' states
   const InverseResult warm = inverse_schedule(rig, motion, io);
   res.preparation_s = warm.preparation_s;
   tr::Schedule sched = warm.schedule;
@@ -1045,6 +1049,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
 
   std::vector<std::vector<double>> current = sched.current_A;
   ModelRun run = run_model(rig, current);
+  for (std::size_t o2 = 0; o2 < run.y.size(); ++o2) sched.pred[o2] = run.y[o2];  // the inverse model's pred_
+  for (std::size_t w = 0; w < n_wires; ++w) sched.pred[run.y.size() + w] = run.temperature[w];
   score(sched, run, res.preparation_s, res.inverse_rms, res.predicted_max_abs);
   // The thesis open loop knows I_max and theta_max but not the heating rate; a warm start that
   // breaks a limit makes the first solve's only aim feasibility, whatever it costs in tracking.
@@ -1115,6 +1121,41 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   model_rig.mismatch = md::Mismatch{};
   model_rig.limits.max_current_A = rig_file.limits.max_current_A;
   md::VirtualRig model_vr(model_rig);  // reset before every run
+  // RMS of ref - true in a closed loop's log after the preparation, summed over outputs like score()
+  const auto closed_loop_log_rms = [&](const md::RunLog& log) {
+    double total = 0;
+    for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
+      const md::OutputInfo& oi = plant->outputs()[o2];
+      const std::string name = oi.name + "_" + oi.file_unit;
+      const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
+      double sq = 0;
+      int n = 0;
+      for (const auto& row : log.rows) {
+        if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
+        sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
+        ++n;
+      }
+      total += n ? std::sqrt(sq / n) : 0.0;
+    }
+    return total;
+  };
+  // a schedule with its plan (pred_* columns), for the closed loops on the model rig
+  const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {
+    tr::Schedule s = sched;
+    s.current_A = cur;
+    for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) s.pred[o2] = r.y[o2];
+    s.metadata["method"] = "ipopt";
+    return s;
+  };
+  const auto closed_loop_rms = [&](md::VirtualRig& vr, const tr::Schedule& s, rt::PiReference ref) {
+    vr.reset();
+    return closed_loop_log_rms(rt::run_schedule(vr, s, rt::ControllerMode::open_loop_pi, {}, ref).log);
+  };
+  // The warm start's closed loop with the PI on the reference (a candidate at the end): from the
+  // closed-loop warm start below where that runs (the plan does not enter a run on the
+  // reference), else on a second thread while Ipopt solves.
+  double warm_closed_loop_rms = kNaN;
+  std::future<double> warm_closed_loop;
   // One pass of iterative learning: the currents the runtime applies with the PI on the reference
   // (the thesis's way) replayed as an open loop reproduce that closed loop's output on the model,
   // which on block waves is far closer to the reference than the open loop's (mass block 15 s:
@@ -1126,6 +1167,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     model_vr.reset();
     const rt::ClosedLoopResult r =
         rt::run_schedule(model_vr, s, rt::ControllerMode::open_loop_pi, {}, rt::PiReference::desired);
+    warm_closed_loop_rms = closed_loop_log_rms(r.log);
     std::vector<std::vector<double>> replay = current;
     const std::vector<md::ChannelInfo>& chs = plant->channels();
     bool whole = r.log.rows.size() == static_cast<std::size_t>(N);
@@ -1260,6 +1302,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   constexpr int kMaxRejections = 5;
   double rho = kRho0;
   int rejected_in_a_row = 0;
+  double last_rejected_model_rms = 0;  // the NLP's own prediction at the last rejection
   // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
   double resolution_file = 0;
   for (std::size_t i = 0; i < plant->outputs().size() && i < rig.sensors.size(); ++i) {
@@ -1270,6 +1313,12 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
   const bool nothing_to_gain = !o.solve_within_sensor_resolution && !g_gradient_check && !g_ipopt_check &&
                                best_violation == 0 && best_rms < resolution_file / 6.0;
+  if (!nothing_to_gain && o.may_keep_warm_start && std::isnan(warm_closed_loop_rms)) {
+    warm_closed_loop = std::async(std::launch::async, [&closed_loop_rms, &model_rig, s = with_plan(warm_current, warm_run)] {
+      md::VirtualRig vr(model_rig);
+      return closed_loop_rms(vr, s, rt::PiReference::desired);
+    });
+  }
   if (nothing_to_gain) {
     res.ipopt_status = "Not_Run_Warm_Start_Within_Sensor_Resolution";
     res.converged = true;
@@ -1512,7 +1561,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     if (o.verbose) {
       std::cerr << "ipopt outer " << outer + 1 << ": " << res.ipopt_status << ", rho " << rho
                 << ", predicted RMS " << rms << " (best " << best_rms << ", thesis open loop "
-                << res.inverse_rms << "), violation " << viol << ", "
+                << res.inverse_rms << "), the NLP's own " << next_model_rms << ", violation " << viol << ", "
+                << res.ipopt_iterations << " Ipopt iterations, "
                 << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
     }
     const bool better = viol < best_violation - 1e-9 ||
@@ -1544,7 +1594,12 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         break;
       }
     } else {
-      rho *= kGrow;
+      // a rejected solve the grown region did not move (the NLP's own prediction unchanged): the
+      // proximal term does not bind yet, grow it further at once
+      const bool did_not_move = rejected_in_a_row > 0 && std::abs(next_model_rms - last_rejected_model_rms) <=
+                                                          1e-3 * std::abs(last_rejected_model_rms);
+      rho *= did_not_move ? kGrow * kGrow : kGrow;
+      last_rejected_model_rms = next_model_rms;
       if (++rejected_in_a_row >= kMaxRejections) {
         if (start_one_step()) continue;
         res.converged = true;  // no better schedule near the accepted one
@@ -1561,35 +1616,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   //    in §3.2.1) where that tracks better in closed loop: an open-loop gain below the sensor's
   //    resolution can cost more in closed loop than it wins (the differential's sharp currents).
   {
-    md::VirtualRig& vr = model_vr;
     const std::size_t n_out = plant->outputs().size();
-    const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {
-      tr::Schedule s = sched;
-      s.current_A = cur;
-      for (std::size_t o2 = 0; o2 < n_out; ++o2) s.pred[o2] = r.y[o2];
-      s.metadata["method"] = "ipopt";
-      return s;
-    };
-    const auto closed_loop_rms = [&](const tr::Schedule& s, rt::PiReference ref) {
-      vr.reset();
-      const rt::ClosedLoopResult r = rt::run_schedule(vr, s, rt::ControllerMode::open_loop_pi, {}, ref);
-      const md::RunLog& log = r.log;
-      double total = 0;
-      for (std::size_t o2 = 0; o2 < n_out; ++o2) {
-        const md::OutputInfo& oi = plant->outputs()[o2];
-        const std::string name = oi.name + "_" + oi.file_unit;
-        const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
-        double sq = 0;
-        int n = 0;
-        for (const auto& row : log.rows) {
-          if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
-          sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
-          ++n;
-        }
-        total += n ? std::sqrt(sq / n) : 0.0;  // summed over outputs like score()
-      }
-      return total;
-    };
     const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
     // a plan within the sensor's resolution of the reference everywhere after the preparation is
     // the reference to the rig: no run needed (the frame's, whose runs cost seconds)
@@ -1601,15 +1628,39 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       }
     }
     const bool plan_is_reference = plan_gap < resolution_file;
-    res.closed_loop_rms_desired = closed_loop_rms(ipopt_plan, rt::PiReference::desired);
-    res.closed_loop_rms_planned =
-        plan_is_reference ? res.closed_loop_rms_desired : closed_loop_rms(ipopt_plan, rt::PiReference::planned);
+    // the runs on the plan and on the reference are independent: the second on its own rig and thread
+    {
+      std::optional<md::VirtualRig> planned_vr;
+      std::thread planned_run;
+      std::exception_ptr planned_error;
+      if (!plan_is_reference) {
+        planned_vr.emplace(model_rig);
+        planned_run = std::thread([&] {
+          try {
+            res.closed_loop_rms_planned = closed_loop_rms(*planned_vr, ipopt_plan, rt::PiReference::planned);
+          } catch (...) {
+            planned_error = std::current_exception();
+          }
+        });
+      }
+      try {
+        res.closed_loop_rms_desired = closed_loop_rms(model_vr, ipopt_plan, rt::PiReference::desired);
+      } catch (...) {
+        if (planned_run.joinable()) planned_run.join();
+        throw;
+      }
+      if (planned_run.joinable()) planned_run.join();
+      if (planned_error) std::rethrow_exception(planned_error);
+      if (plan_is_reference) res.closed_loop_rms_planned = res.closed_loop_rms_desired;
+    }
     res.pi_reference = res.closed_loop_rms_planned < res.closed_loop_rms_desired ? "planned" : "desired";
     const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
     const bool same_as_warm = best_current == warm_current;
+    if (warm_closed_loop.valid()) warm_closed_loop_rms = warm_closed_loop.get();
     res.closed_loop_rms_warm_start =
-        same_as_warm ? res.closed_loop_rms_desired
-                     : closed_loop_rms(with_plan(warm_current, warm_run), rt::PiReference::desired);
+        same_as_warm                          ? res.closed_loop_rms_desired
+        : !std::isnan(warm_closed_loop_rms) ? warm_closed_loop_rms
+                                              : closed_loop_rms(model_vr, with_plan(warm_current, warm_run), rt::PiReference::desired);
     if (o.may_keep_warm_start && !same_as_warm && warm_violation <= best_violation &&
         res.closed_loop_rms_warm_start < ipopt_closed) {
       res.kept_warm_start = true;

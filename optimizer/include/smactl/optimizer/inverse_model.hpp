@@ -32,6 +32,8 @@ struct InverseOptions {
   /// is prepended when they differ by more than this fraction of the motion's range... in SI.
   double preparation_s = 10.0;   ///< its duration; 0 disables it
   double preparation_hold_s = 2.0;
+  /// false: the pred_ columns are named but left empty, for a caller that runs the model itself
+  bool predict = true;
 };
 
 struct InverseResult {
