@@ -406,22 +406,26 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   EXPECT_LT(res.predicted_rms, qs.predicted_rms / 20);   // the damping lag removed
 }
 
-TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinTheSensorResolution) {
+TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinAMicrometre) {
   // a slow sinusoid the model can follow, reversing on the MA line (the loop crossed by cooling),
-  // the solve forced: within the LVDT's resolution (6 um), not at solver tolerance: the frozen
-  // branches' entry into the AM line keeps micrometres (docs/ipopt.md, "the followable trajectory")
+  // the solve forced, the default outer budget: well within the LVDT's resolution (6 um), once
+  // polished without the proximal term (docs/ipopt.md, "the followable trajectory"); what is left
+  // is the mass ringing where the wire enters the AM line and softens, which the quasi-static
+  // output does not model
   md::Rig r = model("mass");
   r.limits.max_current_A = 10;
   IpoptOptions o;
-  o.max_outer_iterations = 2;
   o.solve_within_sensor_resolution = true;
   const IpoptResult res = ipopt_schedule(r, sine(r, 6e-3, 1.5e-3, 200, 100), o);
   std::printf("[ ipopt ] slow sinusoid: predicted RMS %.3g mm, max %.3g (the NLP's own: %.3g, %.3g; thesis open "
-              "loop RMS %.3g)\n",
-              res.predicted_rms, res.predicted_max_abs, res.nlp_model_rms, res.nlp_model_max_abs, res.inverse_rms);
+              "loop RMS %.3g), %d outer iterations\n",
+              res.predicted_rms, res.predicted_max_abs, res.nlp_model_rms, res.nlp_model_max_abs, res.inverse_rms,
+              res.outer_iterations);
   ASSERT_TRUE(std::isfinite(res.nlp_model_max_abs));  // a solve was accepted
-  EXPECT_LT(res.predicted_rms, res.inverse_rms);
-  EXPECT_LT(res.predicted_max_abs, 0.006);
+  EXPECT_LT(res.predicted_rms, res.inverse_rms / 5);
+  EXPECT_LT(res.predicted_rms, 1e-4);
+  EXPECT_LT(res.predicted_max_abs, 1e-3);
+  EXPECT_LT(res.nlp_model_max_abs, 1e-3);
 }
 
 TEST(IpoptSchedule, ReportsAnInfeasibleRequest) {

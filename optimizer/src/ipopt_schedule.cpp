@@ -1303,6 +1303,13 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   double rho = kRho0;
   int rejected_in_a_row = 0;
   double last_rejected_model_rms = 0;  // the NLP's own prediction at the last rejection
+  // Free wires: the proximal term biases every solve by as much as micrometres (at rho = 0.1 it
+  // weighs 0.05 A^2 of current change like 50 um of error). Once an accepted solve's own
+  // prediction tracks within a sixth of the sensor resolution, where that bias is all that is
+  // left, the next solve drops it (a polish), judged by the exact simulation like any other
+  // (mass, 200 s sinusoid across the loop: 0.147 um RMS, 2.30 max after two outer iterations;
+  // polished 0.044, 0.54).
+  bool polish = false;
   // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
   double resolution_file = 0;
   for (std::size_t i = 0; i < plant->outputs().size() && i < rig.sensors.size(); ++i) {
@@ -1424,7 +1431,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         }
         output = std::move(bo);
       } else {
-        p.proximal = rho * p.out_scale * p.out_scale * 1e-6;  // (file unit)^2 per A^4, scaled
+        p.proximal = (polish ? 0.0 : rho) * p.out_scale * p.out_scale * 1e-6;  // (file unit)^2 per A^4, scaled
         auto wo = std::make_unique<WireOutput>();
         wo->plant = plant.get();
         wo->dof = out;
@@ -1559,7 +1566,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     // feasible first, then the tracking error
     const double viol = violation(run, current, dt, lim);
     if (o.verbose) {
-      std::cerr << "ipopt outer " << outer + 1 << ": " << res.ipopt_status << ", rho " << rho
+      std::cerr << "ipopt outer " << outer + 1 << ": " << res.ipopt_status << ", rho " << (polish ? 0.0 : rho)
                 << ", predicted RMS " << rms << " (best " << best_rms << ", thesis open loop "
                 << res.inverse_rms << "), the NLP's own " << next_model_rms << ", violation " << viol << ", "
                 << res.ipopt_iterations << " Ipopt iterations, "
@@ -1587,10 +1594,18 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_run = run;
       res.nlp_model_rms = next_model_rms;
       res.nlp_model_max_abs = next_model_max;
-      rho *= kShrink;
+      const bool was_polish = polish;
+      polish = !beam && !one_step && next_model_rms < resolution_file / 6.0;
+      if (!was_polish) rho *= kShrink;
       rejected_in_a_row = 0;
-      if (branches_agree || negligible) {
+      if ((branches_agree && (was_polish || !polish)) || negligible) {
         res.converged = true;  // the solve's branch sequence is the exact simulation's
+        break;
+      }
+    } else if (polish) {
+      polish = false;  // back to the proximal term at the rho it had
+      if (++rejected_in_a_row >= kMaxRejections) {
+        res.converged = true;
         break;
       }
     } else {
