@@ -1156,6 +1156,40 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // reference), else on a second thread while Ipopt solves.
   double warm_closed_loop_rms = kNaN;
   std::future<double> warm_closed_loop;
+  // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
+  double resolution_file = 0;
+  for (std::size_t i = 0; i < plant->outputs().size() && i < rig.sensors.size(); ++i) {
+    resolution_file += std::max(rig.sensors[i].resolution, rig.sensors[i].noise_sigma) *
+                       plant->outputs()[i].file_per_si;
+  }
+  // Ipopt's schedule in closed loop on the model rig, the PI on its plan and on the reference.
+  // A plan within the sensor's resolution of the reference everywhere after the preparation is
+  // the reference to the rig: one run (the frame's cost seconds).
+  struct PlanClosedLoops {
+    double desired = kNaN, planned = kNaN;
+  };
+  const auto plan_is_reference = [&](const ModelRun& r) {
+    double plan_gap = 0;
+    for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
+      for (std::size_t k = 0; k < sched.rows(); ++k) {
+        if (sched.time_s[k] - sched.time_s[0] < res.preparation_s - 1e-9) continue;
+        plan_gap = std::max(plan_gap, std::abs(sched.ref[o2][k] - r.y[o2][k]));
+      }
+    }
+    return plan_gap < resolution_file;
+  };
+  const auto plan_closed_loops = [&closed_loop_rms, &model_rig](const tr::Schedule& plan, bool plan_is_ref) {
+    md::VirtualRig vr(model_rig);
+    PlanClosedLoops c;
+    c.desired = closed_loop_rms(vr, plan, rt::PiReference::desired);
+    c.planned = plan_is_ref ? c.desired : closed_loop_rms(vr, plan, rt::PiReference::planned);
+    return c;
+  };
+  // Launched on a second thread at the start of an outer iteration whose rejection ends the loop
+  // (the budget spent, or the last rejection allowed), for the accepted schedule of then: where
+  // the iteration is rejected (the mass bench's last) they are the ones needed, for free.
+  std::future<PlanClosedLoops> early_closed_loops;
+  int accepted_count = 0, early_closed_loops_for = -1;  // acceptances so far; the launch's
   // One pass of iterative learning: the currents the runtime applies with the PI on the reference
   // (the thesis's way) replayed as an open loop reproduce that closed loop's output on the model,
   // which on block waves is far closer to the reference than the open loop's (mass block 15 s:
@@ -1310,12 +1344,6 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // (mass, 200 s sinusoid across the loop: 0.147 um RMS, 2.30 max after two outer iterations;
   // polished 0.044, 0.54).
   bool polish = false;
-  // sensor resolution (or noise) of the outputs in file units, summed like the RMS (score())
-  double resolution_file = 0;
-  for (std::size_t i = 0; i < plant->outputs().size() && i < rig.sensors.size(); ++i) {
-    resolution_file += std::max(rig.sensors[i].resolution, rig.sensors[i].noise_sigma) *
-                       plant->outputs()[i].file_per_si;
-  }
   // nothing to gain on the model: the feasible warm start already tracks within a sixth of the
   // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
   const bool nothing_to_gain = !o.solve_within_sensor_resolution && !g_gradient_check && !g_ipopt_check &&
@@ -1379,6 +1407,17 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     res.outer_iterations = outer + 1;
     current = best_current;
     run = best_run;
+    {
+      const bool one_step_can_start = !(one_step || beam || o.one_step_outer_iterations <= 0);
+      const bool last_if_rejected =
+          (outer + 1 >= outer_budget && (o.max_outer_iterations <= 0 || !one_step_can_start)) ||
+          (rejected_in_a_row + 1 >= kMaxRejections && !one_step_can_start);
+      if (last_if_rejected && !early_closed_loops.valid() && !g_gradient_check && !g_ipopt_check) {
+        early_closed_loops = std::async(std::launch::async, plan_closed_loops, with_plan(best_current, best_run),
+                                        plan_is_reference(best_run));
+        early_closed_loops_for = accepted_count;
+      }
+    }
     std::vector<std::vector<BranchSpec>> branches(n_wires);
     for (std::size_t w = 0; w < n_wires; ++w) branches[w] = classify(run, static_cast<int>(w), branch_smoothing());
     last_branches = branches;
@@ -1592,6 +1631,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_violation = viol;
       best_current = current;
       best_run = run;
+      ++accepted_count;
       res.nlp_model_rms = next_model_rms;
       res.nlp_model_max_abs = next_model_max;
       const bool was_polish = polish;
@@ -1631,43 +1671,26 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   //    in §3.2.1) where that tracks better in closed loop: an open-loop gain below the sensor's
   //    resolution can cost more in closed loop than it wins (the differential's sharp currents).
   {
-    const std::size_t n_out = plant->outputs().size();
-    const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
-    // a plan within the sensor's resolution of the reference everywhere after the preparation is
-    // the reference to the rig: no run needed (the frame's, whose runs cost seconds)
-    double plan_gap = 0;
-    for (std::size_t o2 = 0; o2 < n_out; ++o2) {
-      for (std::size_t k = 0; k < sched.rows(); ++k) {
-        if (sched.time_s[k] - sched.time_s[0] < res.preparation_s - 1e-9) continue;
-        plan_gap = std::max(plan_gap, std::abs(sched.ref[o2][k] - best_run.y[o2][k]));
-      }
-    }
-    const bool plan_is_reference = plan_gap < resolution_file;
-    // the runs on the plan and on the reference are independent: the second on its own rig and thread
-    {
-      std::optional<md::VirtualRig> planned_vr;
-      std::thread planned_run;
-      std::exception_ptr planned_error;
-      if (!plan_is_reference) {
-        planned_vr.emplace(model_rig);
-        planned_run = std::thread([&] {
-          try {
-            res.closed_loop_rms_planned = closed_loop_rms(*planned_vr, ipopt_plan, rt::PiReference::planned);
-          } catch (...) {
-            planned_error = std::current_exception();
-          }
+    PlanClosedLoops cl;
+    if (early_closed_loops.valid() && early_closed_loops_for == accepted_count) {
+      cl = early_closed_loops.get();  // launched for the schedule accepted last
+    } else {
+      if (early_closed_loops.valid()) early_closed_loops.get();  // for an earlier schedule
+      // the runs on the plan and on the reference are independent: the second on a second thread
+      const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
+      if (plan_is_reference(best_run)) {
+        cl = plan_closed_loops(ipopt_plan, true);
+      } else {
+        std::future<double> planned = std::async(std::launch::async, [&] {
+          md::VirtualRig vr(model_rig);
+          return closed_loop_rms(vr, ipopt_plan, rt::PiReference::planned);
         });
+        cl.desired = closed_loop_rms(model_vr, ipopt_plan, rt::PiReference::desired);
+        cl.planned = planned.get();
       }
-      try {
-        res.closed_loop_rms_desired = closed_loop_rms(model_vr, ipopt_plan, rt::PiReference::desired);
-      } catch (...) {
-        if (planned_run.joinable()) planned_run.join();
-        throw;
-      }
-      if (planned_run.joinable()) planned_run.join();
-      if (planned_error) std::rethrow_exception(planned_error);
-      if (plan_is_reference) res.closed_loop_rms_planned = res.closed_loop_rms_desired;
     }
+    res.closed_loop_rms_desired = cl.desired;
+    res.closed_loop_rms_planned = cl.planned;
     res.pi_reference = res.closed_loop_rms_planned < res.closed_loop_rms_desired ? "planned" : "desired";
     const double ipopt_closed = std::min(res.closed_loop_rms_planned, res.closed_loop_rms_desired);
     const bool same_as_warm = best_current == warm_current;
