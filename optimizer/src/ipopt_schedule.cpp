@@ -24,10 +24,8 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 namespace smactl::optimizer {
 
@@ -1122,7 +1120,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   model_rig.limits.max_current_A = rig_file.limits.max_current_A;
   md::VirtualRig model_vr(model_rig);  // reset before every run
   // RMS of ref - true in a closed loop's log after the preparation, summed over outputs like score()
-  const auto closed_loop_log_rms = [&](const md::RunLog& log) {
+  const auto closed_loop_log_rms = [&plant, preparation_s = res.preparation_s](const md::RunLog& log) {
     double total = 0;
     for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
       const md::OutputInfo& oi = plant->outputs()[o2];
@@ -1131,7 +1129,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       double sq = 0;
       int n = 0;
       for (const auto& row : log.rows) {
-        if (row[0] - log.rows.front()[0] < res.preparation_s - 1e-9 || std::isnan(row[cr])) continue;
+        if (row[0] - log.rows.front()[0] < preparation_s - 1e-9 || std::isnan(row[cr])) continue;
         sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
         ++n;
       }
@@ -1327,7 +1325,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // Outer loop: linearise the hysteresis at the accepted schedule (its branch sequence), solve
   // with a proximal term rho |u - u_accepted|^2 as a trust region, judge the result by the exact
   // simulation, accept it if it is better (and widen the region) or reject it (and narrow it).
-  // A trust region: x0.5 on acceptance, x3 on rejection, five rejections in a row end it. (The
+  // A trust region: x0.5 on acceptance, x3 on rejection (x9 where the grown region did not move
+  // the solve), five rejections in a row end it; a polish (below) leaves rho as it is. (The
   // frozen-branch model is good only near the accepted schedule: x0.1 / x10 steps overshot it
   // and the loop stopped early, e.g. the mass sawtooth at 10 s stopped at 0.261 mm, now 0.137.)
   // (rho0 = 1, or x0.7 on acceptance, were tried: no better on the mass, bias-spring and
@@ -1336,19 +1335,21 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   constexpr int kMaxRejections = 5;
   double rho = kRho0;
   int rejected_in_a_row = 0;
-  double last_rejected_model_rms = 0;  // the NLP's own prediction at the last rejection
+  double last_rejected_model_rms = kNaN;  // the NLP's own prediction at the last rejection in a row
   // Free wires: the proximal term biases every solve by as much as micrometres (at rho = 0.1 it
   // weighs 0.05 A^2 of current change like 50 um of error). Once an accepted solve's own
   // prediction tracks within a sixth of the sensor resolution, where that bias is all that is
   // left, the next solve drops it (a polish), judged by the exact simulation like any other
-  // (mass, 200 s sinusoid across the loop: 0.147 um RMS, 2.30 max after two outer iterations;
-  // polished 0.044, 0.54).
+  // (mass, 200 s sinusoid across the loop, 12 outer iterations: 0.130 um RMS, 2.32 max before;
+  // polished 0.043, 0.61). A rejected polish does not count as a rejection of the region.
   bool polish = false;
   // nothing to gain on the model: the feasible warm start already tracks within a sixth of the
   // sensor resolution (the beam's and the frame's inverse solve 5.33 exactly per increment)
   const bool nothing_to_gain = !o.solve_within_sensor_resolution && !g_gradient_check && !g_ipopt_check &&
                                best_violation == 0 && best_rms < resolution_file / 6.0;
-  if (!nothing_to_gain && o.may_keep_warm_start && std::isnan(warm_closed_loop_rms)) {
+  // (Waited for at the end even where no longer needed, every solve rejected: it ran beside them.)
+  if (!nothing_to_gain && o.may_keep_warm_start && std::isnan(warm_closed_loop_rms) && !g_gradient_check &&
+      !g_ipopt_check) {
     warm_closed_loop = std::async(std::launch::async, [&closed_loop_rms, &model_rig, s = with_plan(warm_current, warm_run)] {
       md::VirtualRig vr(model_rig);
       return closed_loop_rms(vr, s, rt::PiReference::desired);
@@ -1364,11 +1365,14 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // waves: docs/ipopt.md). Wire rigs; the beam's FEM outer iterations cost too much for it.
   bool one_step = o.one_step_from_start && !beam;
   int outer_budget = one_step ? o.one_step_outer_iterations : o.max_outer_iterations;
+  const auto one_step_can_start = [&] { return !(one_step || beam || o.one_step_outer_iterations <= 0); };
   const auto start_one_step = [&] {
-    if (one_step || beam || o.one_step_outer_iterations <= 0) return false;
+    if (!one_step_can_start()) return false;
     one_step = true;
     rho = kRho0;
+    polish = false;
     rejected_in_a_row = 0;
+    last_rejected_model_rms = kNaN;
     outer_budget = res.outer_iterations + o.one_step_outer_iterations;
     if (o.verbose) std::cerr << "ipopt: the frozen branches are stuck; the one-step model from here\n";
     return true;
@@ -1408,10 +1412,16 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     current = best_current;
     run = best_run;
     {
-      const bool one_step_can_start = !(one_step || beam || o.one_step_outer_iterations <= 0);
       const bool last_if_rejected =
-          (outer + 1 >= outer_budget && (o.max_outer_iterations <= 0 || !one_step_can_start)) ||
-          (rejected_in_a_row + 1 >= kMaxRejections && !one_step_can_start);
+          (outer + 1 >= outer_budget && (o.max_outer_iterations <= 0 || !one_step_can_start())) ||
+          (!polish && rejected_in_a_row + 1 >= kMaxRejections && !one_step_can_start());
+      if (last_if_rejected && early_closed_loops.valid() && early_closed_loops_for != accepted_count) {
+        try {
+          early_closed_loops.get();  // for a schedule since replaced
+        } catch (...) {
+          // the same runs for the schedule accepted since would meet the same failure, and say so
+        }
+      }
       if (last_if_rejected && !early_closed_loops.valid() && !g_gradient_check && !g_ipopt_check) {
         early_closed_loops = std::async(std::launch::async, plan_closed_loops, with_plan(best_current, best_run),
                                         plan_is_reference(best_run));
@@ -1608,7 +1618,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       std::cerr << "ipopt outer " << outer + 1 << ": " << res.ipopt_status << ", rho " << (polish ? 0.0 : rho)
                 << ", predicted RMS " << rms << " (best " << best_rms << ", thesis open loop "
                 << res.inverse_rms << "), the NLP's own " << next_model_rms << ", violation " << viol << ", "
-                << res.ipopt_iterations << " Ipopt iterations, "
+                << res.ipopt_iterations << " Ipopt iterations so far, "
                 << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
     }
     const bool better = viol < best_violation - 1e-9 ||
@@ -1632,6 +1642,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       best_current = current;
       best_run = run;
       ++accepted_count;
+      last_rejected_model_rms = kNaN;
       res.nlp_model_rms = next_model_rms;
       res.nlp_model_max_abs = next_model_max;
       const bool was_polish = polish;
@@ -1644,10 +1655,6 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       }
     } else if (polish) {
       polish = false;  // back to the proximal term at the rho it had
-      if (++rejected_in_a_row >= kMaxRejections) {
-        res.converged = true;
-        break;
-      }
     } else {
       // a rejected solve the grown region did not move (the NLP's own prediction unchanged): the
       // proximal term does not bind yet, grow it further at once
@@ -1675,7 +1682,13 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     if (early_closed_loops.valid() && early_closed_loops_for == accepted_count) {
       cl = early_closed_loops.get();  // launched for the schedule accepted last
     } else {
-      if (early_closed_loops.valid()) early_closed_loops.get();  // for an earlier schedule
+      if (early_closed_loops.valid()) {
+        try {
+          early_closed_loops.get();  // for an earlier schedule
+        } catch (...) {
+          // the runs below for the final schedule meet the same failure, and say so
+        }
+      }
       // the runs on the plan and on the reference are independent: the second on a second thread
       const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
       if (plan_is_reference(best_run)) {

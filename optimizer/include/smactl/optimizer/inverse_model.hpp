@@ -37,7 +37,7 @@ struct InverseOptions {
 };
 
 struct InverseResult {
-  trajectories::Schedule schedule;  ///< ref_, current_ (signed for pairs), pred_ (model run)
+  trajectories::Schedule schedule;  ///< ref_, current_ (signed for pairs), pred_ (model run; empty without InverseOptions::predict)
   double preparation_s = 0;         ///< leading seconds that bring the rig to the start
   std::map<std::string, int> driver_statuses;  ///< temperature driver outcomes over all steps
   int clamped_samples = 0;         ///< u_ol outside [0, I_max^2] (or the pair's range)
