@@ -11,7 +11,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 
 namespace smactl::cli {
 
@@ -32,6 +34,7 @@ struct ScheduleOptions {
   double max_sustained_current_A = std::nan(""), sustained_window_s = std::nan("");
   double max_current_A = std::nan(""), max_temperature_C = std::nan(""), max_heating_rate_K_per_s = std::nan("");
   bool verbose = false;
+  bool progress = false;
   bool fold_mismatch = false;
   bool closed_loop_warm_start = false;
 };
@@ -83,6 +86,23 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     op::IpoptOptions opt;
     opt.preparation_s = o.preparation_s;
     opt.verbose = o.verbose;
+    if (!o.verbose) {  // --verbose prints its own, longer lines
+      // a line per outer iteration on stderr once the solve has taken kQuiet_s (quick solves stay
+      // quiet), from the start with --progress
+      constexpr double kQuiet_s = 2.0;
+      const double quiet_s = o.progress ? 0.0 : kQuiet_s;
+      const std::string unit = rms_unit(md::make_plant(rig, false)->outputs().front().file_unit);
+      opt.progress = [quiet_s, unit](const op::IpoptProgress& p) {
+        if (p.elapsed_s < quiet_s) return;
+        std::ostringstream line;
+        line << std::setprecision(4) << "ipopt: outer iteration " << p.outer_iteration << " of " << p.outer_budget
+             << ": predicted RMS " << p.predicted_rms << " " << unit << ", " << (p.accepted ? "accepted" : "rejected")
+             << " (best " << p.best_rms << ", thesis open loop " << p.thesis_rms << ")"
+             << (p.violation > 0 ? ", breaks a limit" : "") << ", " << p.ipopt_status << ", " << std::fixed
+             << std::setprecision(1) << p.elapsed_s << " s";
+        std::cerr << line.str() << std::endl;
+      };
+    }
     if (o.smoothness >= 0) opt.smoothness_weight = o.smoothness;
     if (o.one_step_iterations >= 0) opt.one_step_outer_iterations = o.one_step_iterations;
     opt.closed_loop_warm_start = o.closed_loop_warm_start;
@@ -264,7 +284,9 @@ void add_schedule_commands(CLI::App& app) {
   s->add_flag("--closed-loop-warm-start", o->closed_loop_warm_start,
               "ipopt, wire rigs: start from the currents the runtime applies playing the thesis open loop with the PI "
               "on the model rig, where they track better (docs/ipopt.md)");
-  s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr");
+  s->add_flag("--verbose", o->verbose, "ipopt: progress per outer iteration on stderr, with Ipopt's details");
+  s->add_flag("--progress", o->progress,
+              "ipopt: a line per outer iteration on stderr from the start (without it, from 2 s on)");
   s->add_flag("--fold-mismatch", o->fold_mismatch,
               "Study: make the schedule for the rig's true plant (its mismatch folded into the model), to "
               "see how much of a run's error is model error; mismatches without random parts only");

@@ -327,11 +327,6 @@ void run_gain_margin(const TuneOptions& o) {
   if (!o.bode.empty()) std::cout << "\nBode data -> " << o.bode << "\n";
 }
 
-/// The unit of the objective: the schedule files' output unit.
-std::string rms_unit(const std::string& file_unit) {
-  return file_unit == "per_m" ? "1/m" : file_unit;
-}
-
 std::string gains_text(const op::SimulationTuningResult& r, const std::vector<md::PiGains>& g,
                        const std::vector<std::string>& units) {
   std::string t;

@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+
 namespace smactl::cli {
 
 void add_model_commands(CLI::App& app);
@@ -25,6 +27,9 @@ void add_report_commands(CLI::App& app);
 void add_demo_commands(CLI::App& app);
 /// `camera render|measure|calibrate` (bin/cmd_camera.cpp): the frame's camera (docs/camera.md).
 void add_camera_commands(CLI::App& app);
+
+/// The unit of an RMS of a schedule file's output column (file unit "per_m" is 1/m).
+inline std::string rms_unit(const std::string& file_unit) { return file_unit == "per_m" ? "1/m" : file_unit; }
 
 /// A user-caused failure: printed as "smactl: error: ..." with exit code 1.
 struct UserError : std::runtime_error {

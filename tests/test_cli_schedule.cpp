@@ -48,10 +48,19 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   unsetenv("SMACTL_IPOPT_LINEAR_SOLVER");  // the default solver (the override is for comparisons)
   trajectory();
   const auto s = smactl("schedule --rig mass --method ipopt --trajectory " + qpath("t.csv") + " -o " +
-                        qpath("s.csv") + " --json");
+                        qpath("s.csv") + " --json --progress");
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const auto j = nlohmann::json::parse(s.out);
   ASSERT_TRUE(j.contains("ipopt"));
+  // --progress: a line per outer iteration on stderr, with the RMS's unit; the JSON on stdout
+  EXPECT_CONTAINS(s.err, "ipopt: outer iteration 1 of 12: predicted RMS ");
+  EXPECT_CONTAINS(s.err, " mm, ");
+  int lines = 0;
+  for (std::size_t at = s.err.find("ipopt: outer iteration "); at != std::string::npos;
+       at = s.err.find("ipopt: outer iteration ", at + 1)) {
+    ++lines;
+  }
+  EXPECT_EQ(lines, j["ipopt"]["outer_iterations"].get<int>());
   EXPECT_TRUE(j["ipopt"]["feasible"].get<bool>());
   EXPECT_LE(j["ipopt"]["predicted_rms"].get<double>(), j["ipopt"]["inverse_model_rms"].get<double>());
   EXPECT_LE(j["ipopt"]["max_temperature_C"].get<double>(), 100.0);

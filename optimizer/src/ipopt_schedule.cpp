@@ -1623,6 +1623,19 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     }
     const bool better = viol < best_violation - 1e-9 ||
                         (viol <= best_violation + 1e-9 && rms < best_rms * (1 - 1e-4));
+    if (o.progress) {
+      IpoptProgress pr;
+      pr.outer_iteration = outer + 1;
+      pr.outer_budget = outer_budget;
+      pr.accepted = better;
+      pr.predicted_rms = rms;
+      pr.best_rms = better ? rms : best_rms;
+      pr.thesis_rms = res.inverse_rms;
+      pr.violation = viol;
+      pr.ipopt_status = res.ipopt_status;
+      pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      o.progress(pr);
+    }
     // an accepted schedule that improves the RMS by less than a sixth of the sensor resolution
     // ends the loop: further outer iterations cannot be told apart on the rig
     // (only between feasible schedules, a first feasible one may well track worse; and only from

@@ -19,11 +19,26 @@
 #include <smactl/trajectories/schedule.hpp>
 
 #include <array>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
 
 namespace smactl::optimizer {
+
+/// One outer iteration's outcome (IpoptOptions::progress). RMS in the outputs' file units, summed
+/// over outputs, after the preparation segment, on the exact model simulation.
+struct IpoptProgress {
+  int outer_iteration = 0;       ///< 1-based
+  int outer_budget = 0;          ///< the budget then (the one-step model may extend it)
+  bool accepted = false;         ///< better than the best schedule so far (feasible first)
+  double predicted_rms = 0;      ///< this iteration's schedule
+  double best_rms = 0;           ///< the best schedule after this iteration
+  double thesis_rms = 0;         ///< the warm start, the thesis open loop
+  double violation = 0;          ///< of the limits by this iteration's schedule (0: none)
+  std::string ipopt_status;      ///< of its last solve
+  double elapsed_s = 0;          ///< wall time since the start of ipopt_schedule
+};
 
 struct IpoptOptions {
   /// weight of sum (u_k - u_{k-1})^2, in (output file unit)^2 per A^4
@@ -72,6 +87,8 @@ struct IpoptOptions {
   /// of following the reference (models::motion_load); for comparisons
   bool without_motion_load = false;
   bool verbose = false;
+  /// called after every outer iteration, on the calling thread (e.g. progress lines on long solves)
+  std::function<void(const IpoptProgress&)> progress;
 };
 
 struct IpoptResult {
