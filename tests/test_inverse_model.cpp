@@ -87,6 +87,23 @@ TEST(InverseModel, OpenLoopAloneTracksASlowSinusoidToSensorResolution) {
   EXPECT_LT(worst, 1.7e-4);  // the camera's sigma (§5.5.2)
 }
 
+TEST(InverseModel, BeamOnTheCoarsestMeshHeatsAndTracks) {
+  // mesh_refinement 1: the FEM cools the unheated side's wire a little over a period (an
+  // undershoot of implicit Euler, -2e-3 K per A^2). The temperature limit once read that as
+  // "no current keeps the far wire below theta_max": every sample clamped to zero current.
+  md::Rig b = md::resolve_rig("beam");
+  b.beam->mesh_refinement = 1;
+  const InverseResult res = inverse_schedule(b, sine(b, 0.0, 0.2, 10, 20));
+  double peak_A = 0;
+  for (double I : res.schedule.current_A[0]) peak_A = std::max(peak_A, std::abs(I));
+  const double worst = worst_prediction_error(res);
+  std::printf("[ open loop ] beam, mesh refinement 1: max |Psi_d - Psi| = %.3g 1/m, peak %.3f A, %d clamped\n",
+              worst, peak_A, res.clamped_samples);
+  EXPECT_EQ(res.clamped_samples, 0);
+  EXPECT_GT(peak_A, 0.3);
+  EXPECT_LT(worst, 1.7e-4);  // the camera's sigma (§5.5.2)
+}
+
 TEST(InverseModel, PreparationSegmentStartsAtRest) {
   const md::Rig r = unlimited("mass");
   const InverseResult res = inverse_schedule(r, sine(r, 6e-3, 1.5e-3, 20, 40));

@@ -446,8 +446,7 @@ TEST(IpoptSchedule, ReportsAnInfeasibleRequest) {
 // ------------------------------------------------------------------------------ beam, frame
 
 md::Rig beam_model(const char* name) {
-  // the rig files' mesh (refinement 2): at refinement 1 the thesis open loop (the warm start)
-  // clamps every sample and gives zero current (noticed, left to inverse_model.cpp)
+  // the rig files' mesh (refinement 2; refinement 1: InverseModel.BeamOnTheCoarsestMeshHeatsAndTracks)
   return model(name);
 }
 

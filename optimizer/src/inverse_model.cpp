@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -316,8 +317,14 @@ InverseResult inverse_beam_rig(const md::Rig& rig, const DesiredMotion& m) {
       // (the residual grows with u: heating the top raises f_t, heating the bottom raises f_b)
       // limits: I_max, and neither wire past limits.max_temperature_C at the end of the period
       const double t_max = rig.limits.max_temperature_C;
-      const double u_top = std::max(0.0, std::min((t_max - free_t) / gain[0][0], (t_max - free_b) / gain[0][1]));
-      const double u_bot = std::max(0.0, std::min((t_max - free_t) / gain[1][0], (t_max - free_b) / gain[1][1]));
+      // the most I^2 on one side that keeps a wire at or below t_max; a wire the side's current
+      // does not warm bounds nothing (the coarsest mesh's FEM cools the far wire by 2e-3 K per A^2
+      // over a period, an undershoot of its implicit Euler with a consistent capacity matrix)
+      const auto room = [&](double free_C, double gain_K_per_A2) {
+        return gain_K_per_A2 > 0 ? (t_max - free_C) / gain_K_per_A2 : std::numeric_limits<double>::infinity();
+      };
+      const double u_top = std::max(0.0, std::min(room(free_t, gain[0][0]), room(free_b, gain[0][1])));
+      const double u_bot = std::max(0.0, std::min(room(free_t, gain[1][0]), room(free_b, gain[1][1])));
       double lo = -std::min(u_max, u_bot), hi = std::min(u_max, u_top);
       double r_lo = residual(lo), r_hi = residual(hi);
       double u = u_prev;
