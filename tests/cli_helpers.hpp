@@ -1,6 +1,6 @@
 // Shared helpers of the end-to-end CLI tests: run the built smactl binary (SMACTL_BIN) in a fresh
-// per-test directory and read what it wrote. (test_cli.cpp and the older test_cli_*.cpp files
-// still carry their own copies of these; new CLI tests use this header.)
+// per-test directory and read what it wrote. Every CLI test file uses this header; add helpers
+// here rather than repeating them in a test file.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -38,6 +38,7 @@ inline std::string read_text(const fs::path& p) {
 inline void write_text(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
   out << text;
+  ASSERT_TRUE(out.good()) << "cannot write " << p;
 }
 
 inline std::string quote(const std::string& s) {
@@ -68,10 +69,13 @@ class CliTest : public ::testing::Test {
   }
   fs::path path(const std::string& name) const { return dir_ / name; }
   std::string qpath(const std::string& name) const { return quote(path(name).string()); }
-  Result smactl(const std::string& args) const {
+  /// Runs `smactl <args>` (args already quoted as needed) with stdout and stderr captured; `env`,
+  /// if given, is `VAR=value ...` set for that run only.
+  Result smactl(const std::string& args, const std::string& env = "") const {
     const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
+    const std::string cmd = (env.empty() ? "" : "env " + env + " ") + quote(SMACTL_BIN) + " " +
+                            args + " > " + quote(out.string()) + " 2> " + quote(err.string()) +
+                            " < /dev/null";
     const int status = std::system(cmd.c_str());
     Result r;
     r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -1,107 +1,43 @@
 // End-to-end tests of the `smactl` command line (DESIGN.md "Data flow and file formats"): runs
 // the built binary (SMACTL_BIN) with std::system, stdout and stderr redirected to files, and
 // checks exit codes (0 ok, 1 user error, 2 usage error), messages and output files.
+#include "cli_helpers.hpp"
+
 #include <smactl/trajectories/csv.hpp>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
 #ifndef SMACTL_SOURCE_DIR
 #error "SMACTL_SOURCE_DIR (the repository root) must be defined by the build"
 #endif
 
 namespace {
 
+using smactl::cli_test::CliTest;
+using smactl::cli_test::quote;
+using smactl::cli_test::read_text;
+using smactl::cli_test::Result;
+using smactl::cli_test::write_text;
 namespace fs = std::filesystem;
 namespace tr = smactl::trajectories;
 
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << "cannot write " << p;
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-/// A fresh directory per test: <tmp>/smactl_cli_<pid>/<test name>, removed when the test passes.
-class Cli : public ::testing::Test {
+/// A fresh directory per test (cli_helpers.hpp), and `smactl model eval`.
+class Cli : public CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_" + std::to_string(::getpid())) /
-           (std::string(info->test_suite_name()) + "." + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);  // only succeeds once empty
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-
-  fs::path path(const std::string& name) const { return dir_ / name; }
-
-  /// Runs `smactl <args>` (args already quoted as needed) with stdout and stderr captured.
-  Result smactl(const std::string& args) {
-    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-
   /// `smactl model eval --input <in> -o <out> [extra]`.
   Result eval(const std::string& in, const std::string& out, const std::string& extra = "") {
-    return smactl("model eval --input " + quote(path(in).string()) + " -o " +
-                  quote(path(out).string()) + (extra.empty() ? "" : " " + extra));
+    return smactl("model eval --input " + qpath(in) + " -o " + qpath(out) +
+                  (extra.empty() ? "" : " " + extra));
   }
-
-  fs::path dir_;
 };
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
 
 // The pseudoelastic cycle at 75 C: strain 0 -> 0.06 -> 0 in 61 rows (loading through the AM
 // side past mf, unloading through the MA side past af for the default material).

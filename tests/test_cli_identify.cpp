@@ -2,100 +2,39 @@
 // fits the shipped synthetic logs (examples/logs/, made by scripts/make-synthetic-logs.sh from
 // examples/materials/niti-synthetic.yaml with 2 MPa noise), predicts the held-out 60 C log with
 // `smactl model eval`, and checks the error paths (exit 1 naming file:line, 2 usage error).
+#include "cli_helpers.hpp"
+
 #include <smactl/models/material.hpp>
 #include <smactl/trajectories/csv.hpp>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
 
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
 #ifndef SMACTL_SOURCE_DIR
 #error "SMACTL_SOURCE_DIR (the repository root) must be defined by the build"
 #endif
 
 namespace {
 
+using smactl::cli_test::quote;
+using smactl::cli_test::read_text;
+using smactl::cli_test::Result;
+using smactl::cli_test::write_text;
 namespace fs = std::filesystem;
 namespace tr = smactl::trajectories;
-
-// The helpers of test_cli.cpp live in its anonymous namespace; the few needed are repeated.
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 std::string example_log(int temperature_C) {
   return quote(std::string(SMACTL_SOURCE_DIR) + "/examples/logs/tensile-" +
                std::to_string(temperature_C) + "C.csv");
 }
 
-class CliIdentify : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_identify_" + std::to_string(::getpid())) /
-           info->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-  fs::path path(const std::string& name) const { return dir_ / name; }
-  void write(const std::string& name, const std::string& text) {
-    std::ofstream out(path(name), std::ios::binary);
-    out << text;
-  }
-  Result smactl(const std::string& args, const std::string& env = "") {
-    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = env + (env.empty() ? "" : " ") + quote(SMACTL_BIN) + " " + args +
-                            " > " + quote(out.string()) + " 2> " + quote(err.string()) +
-                            " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-  fs::path dir_;
-};
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
+class CliIdentify : public smactl::cli_test::CliTest {};
 
 TEST_F(CliIdentify, FitsTheShippedLogsAndPredictsTheHeldOutOne) {
   const fs::path mat = path("fitted.yaml");
@@ -148,10 +87,9 @@ TEST_F(CliIdentify, FitsTheShippedLogsAndPredictsTheHeldOutOne) {
     in += tr::format_number(row[held.require("strain")]) + "," +
           tr::format_number(row[held.require("temperature_C")]) + "\n";
   }
-  write("held.csv", in);
-  const Result ev =
-      smactl("model eval --material " + quote(mat.string()) + " --input " +
-             quote(path("held.csv").string()) + " -o " + quote(path("pred.csv").string()));
+  write_text(path("held.csv"), in);
+  const Result ev = smactl("model eval --material " + quote(mat.string()) + " --input " +
+                           qpath("held.csv") + " -o " + qpath("pred.csv"));
   ASSERT_EQ(ev.exit_code, 0) << ev.err;
   const std::string pred_text = read_text(path("pred.csv"));
   // The eval output has text columns (branch, status): take the stress column by hand.
@@ -183,8 +121,8 @@ TEST_F(CliIdentify, FitsTheShippedLogsAndPredictsTheHeldOutOne) {
 }
 
 TEST_F(CliIdentify, TextReportNamesUnidentifiableSlopesOfOneTemperature) {
-  const Result r = smactl("identify tensile " + example_log(45) + " -o " +
-                          quote(path("one.yaml").string()) + " --starts 2 --no-plots");
+  const Result r = smactl("identify tensile " + example_log(45) + " -o " + qpath("one.yaml") +
+                          " --starts 2 --no-plots");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_CONTAINS(r.out, "identifiability: rank 8 of 16");
   EXPECT_CONTAINS(r.out, "p_a_MPa_per_K[0]");
@@ -194,9 +132,9 @@ TEST_F(CliIdentify, TextReportNamesUnidentifiableSlopesOfOneTemperature) {
 }
 
 TEST_F(CliIdentify, MissingGnuplotSkipsPlotsWithANote) {
-  const Result r = smactl("identify tensile " + example_log(45) + " -o " +
-                              quote(path("m.yaml").string()) + " --starts 1 --json",
-                          "SMACTL_GNUPLOT=/nonexistent/gnuplot");
+  const Result r = smactl(
+      "identify tensile " + example_log(45) + " -o " + qpath("m.yaml") + " --starts 1 --json",
+      "SMACTL_GNUPLOT=/nonexistent/gnuplot");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_CONTAINS(j["plot_note"].get<std::string>(), "not found");
@@ -204,11 +142,10 @@ TEST_F(CliIdentify, MissingGnuplotSkipsPlotsWithANote) {
 }
 
 TEST_F(CliIdentify, MalformedLogIsRefusedWithFileAndLine) {
-  write("bad.csv",
-        "time_s,strain,stress_MPa,temperature_C\n0,0.01,100,45\n0.2,0.02,200,45\n"
-        "0.1,0.03,250,45\n");
-  const Result r = smactl("identify tensile " + quote(path("bad.csv").string()) + " -o " +
-                          quote(path("m.yaml").string()));
+  write_text(path("bad.csv"),
+             "time_s,strain,stress_MPa,temperature_C\n0,0.01,100,45\n0.2,0.02,200,45\n"
+             "0.1,0.03,250,45\n");
+  const Result r = smactl("identify tensile " + qpath("bad.csv") + " -o " + qpath("m.yaml"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_CONTAINS(r.err, "bad.csv:4:");
   EXPECT_CONTAINS(r.err, "not sorted by time");
@@ -216,17 +153,18 @@ TEST_F(CliIdentify, MalformedLogIsRefusedWithFileAndLine) {
 }
 
 TEST_F(CliIdentify, RawLogNeedsTheWireGeometry) {
-  write("raw.csv", "time_s,elongation_mm,force_N,temperature_C\n0,0,0,45\n1,1,5,45\n2,2,9,45\n");
-  const Result r = smactl("identify tensile " + quote(path("raw.csv").string()) + " -o " +
-                          quote(path("m.yaml").string()) + " --area-mm2 0.0314");
+  write_text(path("raw.csv"),
+             "time_s,elongation_mm,force_N,temperature_C\n0,0,0,45\n1,1,5,45\n2,2,9,45\n");
+  const Result r = smactl("identify tensile " + qpath("raw.csv") + " -o " + qpath("m.yaml") +
+                          " --area-mm2 0.0314");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_CONTAINS(r.err, "raw.csv");
   EXPECT_CONTAINS(r.err, "--l-ref-mm");
 }
 
 TEST_F(CliIdentify, BadOptionsAreUserOrUsageErrors) {
-  const std::string base = "identify tensile " + example_log(45) + " -o " +
-                           quote(path("m.yaml").string()) + " --no-plots";
+  const std::string base =
+      "identify tensile " + example_log(45) + " -o " + qpath("m.yaml") + " --no-plots";
   const Result loss = smactl(base + " --loss tukey");
   EXPECT_EQ(loss.exit_code, 1);
   EXPECT_CONTAINS(loss.err, "--loss tukey");
@@ -235,7 +173,7 @@ TEST_F(CliIdentify, BadOptionsAreUserOrUsageErrors) {
   EXPECT_CONTAINS(form.err, "--form transformation");
   const Result none = smactl("identify");
   EXPECT_EQ(none.exit_code, 2);
-  const Result missing = smactl("identify tensile -o " + quote(path("m.yaml").string()));
+  const Result missing = smactl("identify tensile -o " + qpath("m.yaml"));
   EXPECT_EQ(missing.exit_code, 2);
 }
 

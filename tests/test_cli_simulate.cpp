@@ -3,63 +3,31 @@
 // files, and checks the run log, the DA and sensor models seen through it, reproducibility and
 // the error messages. Simulated times are kept to a few seconds (the suite also runs under
 // sanitizers).
+#include "cli_helpers.hpp"
+
 #include <smactl/trajectories/csv.hpp>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
 #ifndef SMACTL_SOURCE_DIR
 #error "SMACTL_SOURCE_DIR (the repository root) must be defined by the build"
 #endif
 
 namespace {
 
+using smactl::cli_test::CliTest;
+using smactl::cli_test::quote;
+using smactl::cli_test::read_text;
+using smactl::cli_test::Result;
+using smactl::cli_test::write_text;
 namespace fs = std::filesystem;
 namespace tr = smactl::trajectories;
-
-// The helpers of test_cli.cpp live in its anonymous namespace; the few needed here are repeated.
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << "cannot write " << p;
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
 
 /// `text` with the single occurrence of `from` replaced by `to`.
 std::string with(const std::string& text, const std::string& from, const std::string& to) {
@@ -74,41 +42,9 @@ std::string example_rig_text(const std::string& name) {
   return read_text(fs::path(SMACTL_SOURCE_DIR) / "examples" / "rigs" / (name + ".yaml"));
 }
 
-/// A fresh directory per test, removed when the test passes.
-class CliSimulate : public ::testing::Test {
+/// A fresh directory per test (cli_helpers.hpp), and `smactl simulate`.
+class CliSimulate : public CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_simulate_" + std::to_string(::getpid())) /
-           info->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);  // only succeeds once empty
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-
-  fs::path path(const std::string& name) const { return dir_ / name; }
-  std::string qpath(const std::string& name) const { return quote(path(name).string()); }
-
-  Result smactl(const std::string& args) {
-    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-
   /// Writes `input_csv` to in.csv and runs `smactl simulate --rig <rig> --input in.csv -o <log>`.
   Result simulate(const std::string& rig, const std::string& input_csv,
                   const std::string& log = "log.csv", const std::string& extra = "") {
@@ -120,8 +56,6 @@ class CliSimulate : public ::testing::Test {
   tr::CsvTable log(const std::string& name = "log.csv") const {
     return tr::read_csv_file(path(name).string());
   }
-
-  fs::path dir_;
 };
 
 std::vector<double> column(const tr::CsvTable& t, const std::string& name) {

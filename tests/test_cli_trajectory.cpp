@@ -2,96 +2,37 @@
 // (SMACTL_BIN) and checks the trajectory files it writes (read back with the library), the
 // rig-dependent defaults (the mass rig's rest position q0, the finger's circle 4.12, the frame
 // sets of Table 5.10), the JSON summary and the exit codes (1 bad value, 2 usage).
+#include "cli_helpers.hpp"
+
 #include <smactl/models/finger.hpp>
 #include <smactl/models/plant.hpp>
 #include <smactl/models/rig.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/trajectory.hpp>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
-
 namespace {
 
+using smactl::cli_test::CliTest;
+using smactl::cli_test::Result;
 namespace fs = std::filesystem;
 namespace tr = smactl::trajectories;
 namespace md = smactl::models;
 
-// The helpers of test_cli.cpp live in its anonymous namespace; the few needed here are repeated.
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
-
-/// A fresh directory per test, removed when the test passes.
-class CliTrajectory : public ::testing::Test {
+/// A fresh directory per test (cli_helpers.hpp), and `smactl trajectory ... --json`.
+class CliTrajectory : public CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_traj_" + std::to_string(::getpid())) /
-           info->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result smactl(const std::string& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
   /// `smactl trajectory <args> -o T.csv --json`, checked to succeed; returns the JSON.
   nlohmann::json run_json(const std::string& args) {
-    const Result r = smactl("trajectory " + args + " -o " + quote(path("T.csv")) + " --json");
+    const Result r = smactl("trajectory " + args + " -o " + qpath("T.csv") + " --json");
     EXPECT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(r.err, "");
     try {
@@ -101,8 +42,6 @@ class CliTrajectory : public ::testing::Test {
       return {};
     }
   }
-
-  fs::path dir_;
 };
 
 TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
@@ -120,7 +59,7 @@ TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
   EXPECT_EQ(j["rows"], 401);
   EXPECT_EQ(j["duration_s"].get<double>(), 20.0);
   EXPECT_EQ(j["rate_Hz"].get<double>(), 20.0);
-  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv").string());
   const auto& q = t.column("q_mm");
   std::printf("[ cli trajectory ] mass rig q0 = %.6f mm\n", q.front());
   EXPECT_NEAR(q.front(), 1e3 * q0_m, 1e-12);  // round-trip number text
@@ -132,8 +71,8 @@ TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
   EXPECT_EQ(t.metadata.at("rig"), "mass");
   EXPECT_EQ(t.metadata.at("shape"), "sinusoid");
   // the one-line summary
-  const Result r = smactl("trajectory --rig mass --amplitude 2 --period 20 --duration 40 -o " +
-                          quote(path("S.csv")));
+  const Result r =
+      smactl("trajectory --rig mass --amplitude 2 --period 20 --duration 40 -o " + qpath("S.csv"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_CONTAINS(r.out, "trajectory: sinusoid for rig 'mass', 801 rows over 40 s at 20 Hz");
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1);
@@ -148,7 +87,7 @@ TEST_F(CliTrajectory, CircleForTheFinger) {
   EXPECT_EQ(j["rows"], 801);
   EXPECT_NEAR(j["min"]["x_mm"].get<double>(), 125.0, 1e-9);
   EXPECT_NEAR(j["max"]["y_mm"].get<double>(), 155.0, 1e-9);
-  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv").string());
   const md::FingerGeometry g = md::resolve_rig("finger").finger->geometry;
   double worst = 0;
   for (std::size_t k = 0; k < t.rows(); ++k) {
@@ -180,7 +119,7 @@ TEST_F(CliTrajectory, FrameSaddle) {
                                                  "curvature3_per_m", "curvature4_per_m"}));
   EXPECT_NEAR(j["max"]["curvature1_per_m"].get<double>(), 0.2, 1e-12);
   EXPECT_NEAR(j["min"]["curvature2_per_m"].get<double>(), -0.2, 1e-12);
-  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv"));
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv").string());
   for (std::size_t k = 0; k < t.rows(); ++k) {
     EXPECT_EQ(t.values[1][k], -t.values[0][k]);
     EXPECT_EQ(t.values[2][k], t.values[0][k]);
@@ -190,7 +129,7 @@ TEST_F(CliTrajectory, FrameSaddle) {
 }
 
 TEST_F(CliTrajectory, BadValuesExitOneUsageErrorsExitTwo) {
-  const std::string o = " -o " + quote(path("T.csv"));
+  const std::string o = " -o " + qpath("T.csv");
   Result r = smactl("trajectory --shape sinusoid --period -5" + o);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_CONTAINS(r.err, "--period -5");

@@ -2,92 +2,31 @@
 // [--bode out.csv] [--thesis-tau-in-inertia] [--json]` (bin/cmd_tune.cpp): runs the built binary
 // (SMACTL_BIN) and checks the summary, the pi: block, the Bode CSV and the error paths (exit 1
 // user error naming the flag and value, 2 usage error).
+#include "cli_helpers.hpp"
+
 #include <smactl/trajectories/csv.hpp>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
 #include <string>
 
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
 #ifndef SMACTL_SOURCE_DIR
 #error "SMACTL_SOURCE_DIR (the repository root) must be defined by the build"
 #endif
 
 namespace {
 
-namespace fs = std::filesystem;
+using smactl::cli_test::CliTest;
+using smactl::cli_test::quote;
+using smactl::cli_test::Result;
 namespace tr = smactl::trajectories;
-
-// The helpers of test_cli.cpp live in its anonymous namespace; the few needed are repeated.
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
 
 constexpr const char* kTable32 = "--moduli 16.4,2.9,1.5,6.5";
 
-/// A fresh directory per test, removed when the test passes.
-class CliTune : public ::testing::Test {
+/// A fresh directory per test (cli_helpers.hpp), and the JSON of a run.
+class CliTune : public CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_tune_" + std::to_string(::getpid())) /
-           info->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);  // only succeeds once empty
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-
-  fs::path path(const std::string& name) const { return dir_ / name; }
-
-  Result smactl(const std::string& args) {
-    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-
   nlohmann::json json_of(const Result& r) {
     EXPECT_EQ(r.exit_code, 0) << r.err;
     try {
@@ -97,8 +36,6 @@ class CliTune : public ::testing::Test {
       return {};
     }
   }
-
-  fs::path dir_;
 };
 
 TEST_F(CliTune, MassWithTable3_2GivesTheThesisGain) {

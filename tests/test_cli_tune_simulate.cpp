@@ -1,82 +1,17 @@
 // End-to-end tests of `smactl tune --method simulate` (bin/cmd_tune.cpp, optimizer/pi_tuning.hpp):
 // runs the built binary (SMACTL_BIN) on the mass rig's default test set with a small evaluation
 // budget, and the error paths (exit 1 naming the flag).
-#include <gtest/gtest.h>
+#include "cli_helpers.hpp"
+
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <sstream>
 #include <string>
-
-#ifndef SMACTL_BIN
-#error "SMACTL_BIN (path of the smactl binary) must be defined by the build"
-#endif
 
 namespace {
 
-namespace fs = std::filesystem;
+using smactl::cli_test::Result;
 
-// The helpers of test_cli.cpp live in its anonymous namespace; the few needed are repeated.
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "text:\n" << (haystack)
-
-class CliTuneSimulate : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("smactl_cli_tune_simulate_" + std::to_string(::getpid())) /
-           info->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) {
-      fs::remove_all(dir_, ec);
-      fs::remove(dir_.parent_path(), ec);  // only succeeds once empty
-    } else {
-      std::cerr << "kept " << dir_ << " for inspection\n";
-    }
-  }
-
-  Result smactl(const std::string& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = quote(SMACTL_BIN) + " " + args + " > " + quote(out.string()) + " 2> " +
-                            quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
-
-  fs::path dir_;
-};
+class CliTuneSimulate : public smactl::cli_test::CliTest {};
 
 TEST_F(CliTuneSimulate, MassJsonIsNeverWorseThanTheStart) {
   const Result r = smactl("tune --method simulate --rig mass --evaluations 10 --json");
