@@ -37,17 +37,6 @@ std::string wire_logs() {
 class CliIdentifyThermal : public smactl::cli_test::CliTest {
  protected:
   /// `env VAR=... smactl args`.
-  Result smactl_env(const std::string& env, const std::string& args) const {
-    const fs::path out = path("stdout.txt"), err = path("stderr.txt");
-    const std::string cmd = "env " + env + " " + quote(SMACTL_BIN) + " " + args + " > " +
-                            quote(out.string()) + " 2> " + quote(err.string()) + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
-    r.err = read_text(err);
-    return r;
-  }
   nlohmann::json json_of(const Result& r) const {
     EXPECT_EQ(r.exit_code, 0) << r.err;
     try {
@@ -172,8 +161,8 @@ TEST_F(CliIdentifyThermal, MissingOutputIsUsageError) {
 
 TEST_F(CliIdentifyThermal, MissingGnuplotSkipsPlotsWithANote) {
   const Result r =
-      smactl_env("SMACTL_GNUPLOT=/nonexistent/gnuplot",
-                 "identify thermal " + example("transient-0.5A.csv") + " -o " + qpath("t.yaml"));
+      smactl("identify thermal " + example("transient-0.5A.csv") + " -o " + qpath("t.yaml"),
+             "SMACTL_GNUPLOT=/nonexistent/gnuplot");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_CONTAINS(r.out, "note: gnuplot not found: plots skipped");
   EXPECT_TRUE(fs::exists(path("t-transient-0.5A.csv")));
