@@ -1176,11 +1176,19 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     }
     return plan_gap < resolution_file;
   };
+  // (The two runs are independent: the one on the plan on a thread of its own, each on its own rig.)
   const auto plan_closed_loops = [&closed_loop_rms, &model_rig](const tr::Schedule& plan, bool plan_is_ref) {
+    std::future<double> planned;
+    if (!plan_is_ref) {
+      planned = std::async(std::launch::async, [&] {
+        md::VirtualRig vr(model_rig);
+        return closed_loop_rms(vr, plan, rt::PiReference::planned);
+      });
+    }
     md::VirtualRig vr(model_rig);
     PlanClosedLoops c;
     c.desired = closed_loop_rms(vr, plan, rt::PiReference::desired);
-    c.planned = plan_is_ref ? c.desired : closed_loop_rms(vr, plan, rt::PiReference::planned);
+    c.planned = plan_is_ref ? c.desired : planned.get();
     return c;
   };
   // Launched on a second thread at the start of an outer iteration whose rejection ends the loop
@@ -1188,6 +1196,14 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   // the iteration is rejected (the mass bench's last) they are the ones needed, for free.
   std::future<PlanClosedLoops> early_closed_loops;
   int accepted_count = 0, early_closed_loops_for = -1;  // acceptances so far; the launch's
+  const auto drop_early_closed_loops = [&] {  // launched for a schedule since replaced
+    if (!early_closed_loops.valid()) return;
+    try {
+      early_closed_loops.get();
+    } catch (...) {
+      // the runs for the schedule accepted since meet the same failure, and say so
+    }
+  };
   // One pass of iterative learning: the currents the runtime applies with the PI on the reference
   // (the thesis's way) replayed as an open loop reproduce that closed loop's output on the model,
   // which on block waves is far closer to the reference than the open loop's (mass block 15 s:
@@ -1415,13 +1431,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       const bool last_if_rejected =
           (outer + 1 >= outer_budget && (o.max_outer_iterations <= 0 || !one_step_can_start())) ||
           (!polish && rejected_in_a_row + 1 >= kMaxRejections && !one_step_can_start());
-      if (last_if_rejected && early_closed_loops.valid() && early_closed_loops_for != accepted_count) {
-        try {
-          early_closed_loops.get();  // for a schedule since replaced
-        } catch (...) {
-          // the same runs for the schedule accepted since would meet the same failure, and say so
-        }
-      }
+      if (last_if_rejected && early_closed_loops_for != accepted_count) drop_early_closed_loops();
       if (last_if_rejected && !early_closed_loops.valid() && !g_gradient_check && !g_ipopt_check) {
         early_closed_loops = std::async(std::launch::async, plan_closed_loops, with_plan(best_current, best_run),
                                         plan_is_reference(best_run));
@@ -1695,25 +1705,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     if (early_closed_loops.valid() && early_closed_loops_for == accepted_count) {
       cl = early_closed_loops.get();  // launched for the schedule accepted last
     } else {
-      if (early_closed_loops.valid()) {
-        try {
-          early_closed_loops.get();  // for an earlier schedule
-        } catch (...) {
-          // the runs below for the final schedule meet the same failure, and say so
-        }
-      }
-      // the runs on the plan and on the reference are independent: the second on a second thread
-      const tr::Schedule ipopt_plan = with_plan(best_current, best_run);
-      if (plan_is_reference(best_run)) {
-        cl = plan_closed_loops(ipopt_plan, true);
-      } else {
-        std::future<double> planned = std::async(std::launch::async, [&] {
-          md::VirtualRig vr(model_rig);
-          return closed_loop_rms(vr, ipopt_plan, rt::PiReference::planned);
-        });
-        cl.desired = closed_loop_rms(model_vr, ipopt_plan, rt::PiReference::desired);
-        cl.planned = planned.get();
-      }
+      drop_early_closed_loops();
+      cl = plan_closed_loops(with_plan(best_current, best_run), plan_is_reference(best_run));
     }
     res.closed_loop_rms_desired = cl.desired;
     res.closed_loop_rms_planned = cl.planned;
