@@ -197,10 +197,13 @@ void WirePlant::advance(std::span<const double> currents_A, double dt_s) {
         I >= 0 ? channels_[c].positive_wires : channels_[c].negative_wires;
     for (int w : heated) wire_current_A_[w] = std::abs(I);
   }
+  std::array<double, 4> wire_decay{};  // 2.39's exp(-h/tau), once per call
+  assert(wires_.size() <= wire_decay.size());
+  for (std::size_t w = 0; w < wires_.size(); ++w) wire_decay[w] = wires_[w].thermal.decay(h);
   for (int k = 0; k < n; ++k) {
     for (std::size_t w = 0; w < wires_.size(); ++w) {
       FreeWire& fw = wires_[w];
-      fw.state.theta_C = fw.thermal.step(fw.state.theta_C, wire_current_A_[w], h);  // 2.39 ZOH
+      fw.state.theta_C = fw.thermal.step_with_decay(fw.state.theta_C, wire_current_A_[w], wire_decay[w]);  // 2.39 ZOH
     }
     const std::array<double, 2> fw = wire_generalized_force(x_, true);
     const std::array<double, 2> fo = dynamic_load(time_s_, x_, v_);

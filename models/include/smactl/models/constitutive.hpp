@@ -108,20 +108,19 @@ struct StrainStress {
 
 /// eq. 2.26: all coefficients at theta.
 template <class T, class C>
-CoefficientsAt<T> coefficients_at(const BilinearCoefficients<C>& c, const T& theta_C) {
-  CoefficientsAt<T> at;
-  for (int k = 0; k < 4; ++k) {
-    at.e[k] = c.e_per_K[k] * theta_C + c.e[k];
-    at.p[k] = c.p_Pa_per_K[k] * theta_C + c.p_Pa[k];
-    at.de_dtheta[k] = T(c.e_per_K[k]);
-    at.dp_dtheta[k] = T(c.p_Pa_per_K[k]);
-  }
-  return at;
+inline CoefficientsAt<T> coefficients_at(const BilinearCoefficients<C>& c, const T& theta_C) {
+  // built in place: a default-constructed one is zeroed first, a measurable share of the plant's step
+  const auto at_theta = [&theta_C](const std::array<C, 4>& slope, const std::array<C, 4>& offset) {
+    return std::array<T, 4>{slope[0] * theta_C + offset[0], slope[1] * theta_C + offset[1],
+                            slope[2] * theta_C + offset[2], slope[3] * theta_C + offset[3]};
+  };
+  const auto as_T = [](const std::array<C, 4>& a) { return std::array<T, 4>{T(a[0]), T(a[1]), T(a[2]), T(a[3])}; };
+  return {at_theta(c.e_per_K, c.e), at_theta(c.p_Pa_per_K, c.p_Pa), as_T(c.e_per_K), as_T(c.p_Pa_per_K)};
 }
 
 /// eqs. 2.24-2.25: (m, xi) -> (e, p) at the temperature the coefficients were evaluated at.
 template <class T>
-StrainStress<T> strain_stress(const CoefficientsAt<T>& at, const T& m, const T& xi) {
+inline StrainStress<T> strain_stress(const CoefficientsAt<T>& at, const T& m, const T& xi) {
   return {at.e[0] + at.e[1] * xi + at.e[2] * m + at.e[3] * xi * m,
           at.p[0] + at.p[1] * xi + at.p[2] * m + at.p[3] * xi * m};
 }
@@ -183,11 +182,11 @@ struct Row {
 };
 
 template <class T>
-Row<T> strain_row(const CoefficientsAt<T>& at) {
+inline Row<T> strain_row(const CoefficientsAt<T>& at) {
   return {at.e[0], at.e[1], at.e[2], at.e[3]};
 }
 template <class T>
-Row<T> stress_row(const CoefficientsAt<T>& at) {
+inline Row<T> stress_row(const CoefficientsAt<T>& at) {
   return {at.p[0], at.p[1], at.p[2], at.p[3]};
 }
 
@@ -196,7 +195,7 @@ Row<T> stress_row(const CoefficientsAt<T>& at) {
 /// continue on the elastic martensite (m = 1) or austenite (m = 0) line. Requires the row to
 /// increase with xi at fixed m and with m along both sides (guaranteed by material validation).
 template <class T>
-void return_map_fixed_temperature(const Row<T>& r, const T& m0, const T& y, T& m, T& xi,
+inline void return_map_fixed_temperature(const Row<T>& r, const T& m0, const T& y, T& m, T& xi,
                                   Branch& branch) {
   m = m0;
   xi = (y - r.y1 - r.y3 * m0) / (r.y2 + r.y4 * m0);
@@ -229,7 +228,7 @@ void return_map_fixed_temperature(const Row<T>& r, const T& m0, const T& y, T& m
 
 /// Strain + temperature -> stress (return mapping, 2.20-2.26). `previous` supplies m.
 template <class T, class C>
-DriverResult<T> stress_from_strain(const BilinearCoefficients<C>& c, const WireState<T>& previous,
+inline DriverResult<T> stress_from_strain(const BilinearCoefficients<C>& c, const WireState<T>& previous,
                                    const T& strain, const T& theta_C) {
   const CoefficientsAt<T> at = coefficients_at(c, theta_C);
   DriverResult<T> out;
@@ -243,7 +242,7 @@ DriverResult<T> stress_from_strain(const BilinearCoefficients<C>& c, const WireS
 
 /// Stress + temperature -> strain (return mapping, 2.20-2.26). `previous` supplies m.
 template <class T, class C>
-DriverResult<T> strain_from_stress(const BilinearCoefficients<C>& c, const WireState<T>& previous,
+inline DriverResult<T> strain_from_stress(const BilinearCoefficients<C>& c, const WireState<T>& previous,
                                    const T& stress_Pa, const T& theta_C) {
   const CoefficientsAt<T> at = coefficients_at(c, theta_C);
   DriverResult<T> out;

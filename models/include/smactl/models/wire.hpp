@@ -68,7 +68,13 @@ struct LumpedThermal {
   /// theta(t+dt) = theta_ss + (theta - theta_ss) exp(-dt/tau), theta_ss = theta_inf + c I^2.
   template <class T>
   T step(const T& theta_C, const T& current_A, double dt_s) const {
-    const double decay = std::exp(-dt_s / tau_s);
+    return step_with_decay(theta_C, current_A, decay(dt_s));
+  }
+  /// exp(-dt/tau) of one step over dt: a caller stepping many times by the same dt computes it once.
+  double decay(double dt_s) const { return std::exp(-dt_s / tau_s); }
+  /// step() with its decay(dt) given.
+  template <class T>
+  T step_with_decay(const T& theta_C, const T& current_A, double decay) const {
     const T theta_ss = T(ambient_C) + c_K_per_A2 * current_A * current_A;
     return theta_ss + (theta_C - theta_ss) * decay;
   }
