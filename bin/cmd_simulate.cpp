@@ -106,7 +106,7 @@ void run_simulate(const SimulateOptions& o) {
       {"material", rig.material.name},
       {"sample_rate_Hz", tr::format_number(rig.sample_rate_Hz)},
       {"mismatch", rig.mismatch.any() ? "yes (seed " + std::to_string(rig.mismatch.seed) + ")" : "none"}};
-  runtime::TrackingStats stats;
+  std::vector<std::string> tracked_outputs;  // --schedule: "name_unit" of each output with a reference
   double preparation_s = 0;
   std::string run_outcome;               // --schedule: the runtime loop's outcome and events
   std::vector<std::string> run_events;
@@ -147,7 +147,7 @@ void run_simulate(const SimulateOptions& o) {
     log.columns = std::move(mem.columns);
     log.rows = std::move(mem.rows);
     log.saturated_samples = static_cast<int>(summary.saturated_ticks);
-    for (const runtime::OutputConfig& out : cfg.outputs) stats.outputs.push_back(out.name + "_" + out.file_unit);
+    for (const runtime::OutputConfig& out : cfg.outputs) tracked_outputs.push_back(out.name + "_" + out.file_unit);
     run_outcome = summary.outcome;
     run_events = mem.events;
     meta["schedule"] = o.schedule;
@@ -185,13 +185,13 @@ void run_simulate(const SimulateOptions& o) {
     j["outcome"] = run_outcome;
     j["events"] = run_events;
   }
-  if (!stats.outputs.empty()) {
+  if (!tracked_outputs.empty()) {
     // tracking error of the true output against the reference, after the preparation segment
     j["controller"] = o.controller;
     j["preparation_s"] = preparation_s;
     const std::size_t t = 0;
-    for (std::size_t i = 0; i < stats.outputs.size(); ++i) {
-      const std::size_t cr = log.column("ref_" + stats.outputs[i]), ct = log.column("true_" + stats.outputs[i]);
+    for (std::size_t i = 0; i < tracked_outputs.size(); ++i) {
+      const std::size_t cr = log.column("ref_" + tracked_outputs[i]), ct = log.column("true_" + tracked_outputs[i]);
       double sq = 0, mx = 0;
       int n = 0;
       for (const auto& r : log.rows) {
@@ -201,7 +201,7 @@ void run_simulate(const SimulateOptions& o) {
         mx = std::max(mx, std::abs(e));
         ++n;
       }
-      j["tracking"][stats.outputs[i]] = {{"rms", n ? std::sqrt(sq / n) : 0.0}, {"max_abs", mx}};
+      j["tracking"][tracked_outputs[i]] = {{"rms", n ? std::sqrt(sq / n) : 0.0}, {"max_abs", mx}};
     }
   }
   if (o.json) {

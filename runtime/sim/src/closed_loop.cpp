@@ -4,7 +4,6 @@
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/runtime/sim_daq.hpp>
 
-#include <cmath>
 #include <stdexcept>
 
 namespace smactl::runtime {
@@ -56,23 +55,6 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
   res.log.columns = sink.columns;
   res.log.rows = std::move(sink.rows);
   res.log.saturated_samples = static_cast<int>(res.summary.saturated_ticks);
-  // tracking of the plant's true output (the runtime's own summary has the measured one)
-  for (const OutputConfig& o : cfg.outputs) {
-    const std::string name = o.name + "_" + o.file_unit;
-    const std::size_t cr = res.log.column("ref_" + name), ct = res.log.column("true_" + name);
-    double sq = 0, mx = 0;
-    std::size_t n = 0;
-    for (const auto& r : res.log.rows) {
-      if (std::isnan(r[cr])) continue;
-      const double e = r[cr] - r[ct];
-      sq += e * e;
-      mx = std::max(mx, std::abs(e));
-      ++n;
-    }
-    res.stats.outputs.push_back(name);
-    res.stats.rms.push_back(n ? std::sqrt(sq / static_cast<double>(res.log.rows.size())) : 0.0);
-    res.stats.max_abs.push_back(mx);
-  }
   return res;
 }
 

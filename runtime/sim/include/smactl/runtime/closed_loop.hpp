@@ -15,15 +15,8 @@ namespace smactl::runtime {
 /// PI configuration of each channel of a rig (gains from the rig file's `pi:` section).
 std::vector<PiConfig> pi_configs(const models::VirtualRig& rig);
 
-/// Tracking-error statistics of a run, per output (file units).
-struct TrackingStats {
-  std::vector<std::string> outputs;
-  std::vector<double> rms, max_abs;
-};
-
 struct ClosedLoopResult {
-  models::RunLog log;   ///< log_columns(): time_s, ref_*, meas_*, u_ol/u_fb, current_*_A, true_*, wires
-  TrackingStats stats;  ///< of the true outputs against the reference, over all samples
+  models::RunLog log;  ///< log_columns(): time_s, ref_*, meas_*, u_ol/u_fb, current_*_A, true_*, wires
   RunSummary summary;
 };
 
