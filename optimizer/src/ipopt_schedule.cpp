@@ -46,7 +46,8 @@ bool is_beam(const md::Rig& r) { return r.type == md::RigType::beam || r.type ==
 /// transformation side (2.20-2.21), or nothing for a slack wire.
 struct BranchSpec {
   /// one_step: the return map of one sample from the previous sample's martensite fraction
-  /// `fixed` (docs/ipopt.md, "the one-step model"), the ends of the loop smoothed over `smoothing`
+  /// `fixed` (docs/ipopt.md, "the one-step model"), the ends of the loop smoothed over `smoothing`;
+  /// slack: a free wire at zero stress, elastic at its m `fixed` once stretched again
   enum Kind { elastic, transformation, slack, one_step } kind = elastic;
   double fixed = 0;
   double smoothing = 0;
@@ -103,7 +104,6 @@ T m_at_fixed_xi(const md::CoefficientsAt<T>& c, const T& e, const T& xi) {
 BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::WireGeometry& g, const BranchSpec& b,
                             double e, double theta_C, bool free_wire) {
   BranchForce out;
-  if (b.kind == BranchSpec::slack) return out;
   double p = 0;  // stress, Pa
   md::Tangent<double> t{};
   if (b.kind == BranchSpec::one_step) {
@@ -130,7 +130,10 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
     md::WireState<double> s;
     s.theta_C = theta_C;
     md::Branch br = md::Branch::elastic;
-    if (b.kind == BranchSpec::elastic) {
+    if (b.kind == BranchSpec::elastic || b.kind == BranchSpec::slack) {
+      // a slack free wire is elastic at its m once stretched, slack below (the cut-off below);
+      // with no force at all, a joint whose wires were slack fell to its gravity equilibrium in
+      // the NLP (the finger's joint 2: 2.35 rad against 0.785, Restoration_Failure)
       s.m = b.fixed;
       s.xi = xi_at_fixed_m(at, e, s.m);
     } else {
@@ -790,6 +793,7 @@ std::vector<BranchSpec> classify(const ModelRun& run, int wire, double one_step_
     BranchSpec s;
     if (w.slack) {
       s.kind = BranchSpec::slack;
+      s.fixed = w.m;  // where it re-engages: force_on_branch
     } else if (one_step_smoothing > 0) {
       s.kind = BranchSpec::one_step;
       s.fixed = run.wires[k > 0 ? k - 1 : 0][wire].m;
