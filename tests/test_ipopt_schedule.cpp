@@ -428,6 +428,37 @@ TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinAMicrometre) {
   EXPECT_LT(res.nlp_model_max_abs, 1e-3);
 }
 
+// The finger's joint-1 sinusoid of §4.7.1 (0.2 rad, T = 20 s, 60 s) with joint 2 held at rest:
+// joint 2's wires go slack at some samples. When a slack wire exerted no force in the NLP, joint
+// 2's equilibrium there fell to its gravity equilibrium (2.35 rad against 0.785), its solves
+// ended in Restoration_Failure or at the iteration limit, and 10 outer iterations reached 0.53x
+// of the thesis open loop; a slack wire now re-engages once stretched (docs/ipopt.md).
+TEST(IpoptSchedule, FingerJointWhoseWiresGoSlackConverges) {
+  const md::Rig r = model("finger");
+  const std::vector<double> rest = rest_outputs_si(r);
+  ASSERT_EQ(rest.size(), 2u);
+  DesiredMotion m;
+  m.time_s = trajectories::uniform_times(60, r.sample_rate_Hz);
+  trajectories::WaveParameters w;
+  w.amplitude = 0.2;
+  w.offset = rest[0];
+  w.period_s = 20;
+  m.outputs_si = {trajectories::sample_values(trajectories::sinusoid(w), m.time_s),
+                  std::vector<double>(m.time_s.size(), rest[1])};
+  IpoptOptions o;
+  o.preparation_s = 0;
+  const IpoptResult res = ipopt_schedule(r, m, o);
+  std::printf("[ ipopt ] finger, joint-1 sinusoid 20 s: predicted RMS %.3g rad (thesis open loop %.3g), "
+              "the NLP's own %.3g, status %s, %d outer, %.2f s\n",
+              res.predicted_rms, res.inverse_rms, res.nlp_model_rms, res.ipopt_status.c_str(),
+              res.outer_iterations, res.wall_s);
+  expect_within_rig_limits(r, res);
+  EXPECT_TRUE(res.converged) << res.ipopt_status;
+  EXPECT_LT(res.predicted_rms, 0.25 * res.inverse_rms);
+  // the NLP's own prediction agrees with the exact simulation (2.35 rad off at some samples before)
+  EXPECT_LT(res.nlp_model_rms, 0.5 * res.inverse_rms);
+}
+
 TEST(IpoptSchedule, ReportsAnInfeasibleRequest) {
   // a temperature limit below ambient cannot be met from the rig at rest
   const md::Rig r = model("mass");
