@@ -196,7 +196,7 @@ inline Row<T> stress_row(const CoefficientsAt<T>& at) {
 /// increase with xi at fixed m and with m along both sides (guaranteed by material validation).
 template <class T>
 inline void return_map_fixed_temperature(const Row<T>& r, const T& m0, const T& y, T& m, T& xi,
-                                  Branch& branch) {
+                                         Branch& branch) {
   m = m0;
   xi = (y - r.y1 - r.y3 * m0) / (r.y2 + r.y4 * m0);
   branch = Branch::elastic;
@@ -229,7 +229,7 @@ inline void return_map_fixed_temperature(const Row<T>& r, const T& m0, const T& 
 /// Strain + temperature -> stress (return mapping, 2.20-2.26). `previous` supplies m.
 template <class T, class C>
 inline DriverResult<T> stress_from_strain(const BilinearCoefficients<C>& c, const WireState<T>& previous,
-                                   const T& strain, const T& theta_C) {
+                                          const T& strain, const T& theta_C) {
   const CoefficientsAt<T> at = coefficients_at(c, theta_C);
   DriverResult<T> out;
   out.state.theta_C = theta_C;
@@ -243,7 +243,7 @@ inline DriverResult<T> stress_from_strain(const BilinearCoefficients<C>& c, cons
 /// Stress + temperature -> strain (return mapping, 2.20-2.26). `previous` supplies m.
 template <class T, class C>
 inline DriverResult<T> strain_from_stress(const BilinearCoefficients<C>& c, const WireState<T>& previous,
-                                   const T& stress_Pa, const T& theta_C) {
+                                          const T& stress_Pa, const T& theta_C) {
   const CoefficientsAt<T> at = coefficients_at(c, theta_C);
   DriverResult<T> out;
   out.state.theta_C = theta_C;
