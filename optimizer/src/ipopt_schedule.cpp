@@ -1125,21 +1125,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   md::VirtualRig model_vr(model_rig);  // reset before every run
   // RMS of ref - true in a closed loop's log after the preparation, summed over outputs like score()
   const auto closed_loop_log_rms = [&plant, preparation_s = res.preparation_s](const md::RunLog& log) {
-    double total = 0;
-    for (std::size_t o2 = 0; o2 < plant->outputs().size(); ++o2) {
-      const md::OutputInfo& oi = plant->outputs()[o2];
-      const std::string name = oi.name + "_" + oi.file_unit;
-      const std::size_t cr = log.column("ref_" + name), ct = log.column("true_" + name);
-      double sq = 0;
-      int n = 0;
-      for (const auto& row : log.rows) {
-        if (row[0] - log.rows.front()[0] < preparation_s - 1e-9 || std::isnan(row[cr])) continue;
-        sq += (row[cr] - row[ct]) * (row[cr] - row[ct]);
-        ++n;
-      }
-      total += n ? std::sqrt(sq / n) : 0.0;
-    }
-    return total;
+    return rt::tracking_rms_after(log, plant->outputs(), preparation_s);
   };
   // a schedule with its plan (pred_* columns), for the closed loops on the model rig
   const auto with_plan = [&](const std::vector<std::vector<double>>& cur, const ModelRun& r) {

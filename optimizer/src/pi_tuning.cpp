@@ -32,27 +32,6 @@ double preparation_of(const tr::Schedule& s) {
   }
 }
 
-/// Sum over outputs of RMS(ref - true) after the preparation segment, file units.
-double tracking_rms_after(const md::RunLog& log, const md::VirtualRig& vr, double preparation_s) {
-  const std::size_t t_col = log.column("time_s");
-  double total = 0;
-  for (const md::OutputInfo& o : vr.outputs()) {
-    const std::string col = o.name + "_" + o.file_unit;
-    const std::size_t r = log.column("ref_" + col), y = log.column("true_" + col);
-    double sq = 0;
-    int n = 0;
-    for (const std::vector<double>& row : log.rows) {
-      if (row[t_col] - log.rows.front()[t_col] < preparation_s - 1e-9) continue;
-      if (std::isnan(row[r])) continue;
-      const double e = row[r] - row[y];
-      sq += e * e;
-      ++n;
-    }
-    if (n > 0) total += std::sqrt(sq / n);
-  }
-  return total;
-}
-
 /// Constraint value <= 0 when the margin holds: log(min) - log(gm), scaled phase shortfall.
 double gain_margin_violation(double gm, double min_gm) {
   if (std::isnan(gm) || gm <= 0) return 10.0;
@@ -105,7 +84,7 @@ std::vector<double> simulated_tracking_rms(const md::Rig& rig,
       cfg[c].ti_s = gains[c].ti_s;
     }
     const rt::ClosedLoopResult r = rt::run_schedule(vr, s, mode, cfg);
-    out.push_back(tracking_rms_after(r.log, vr, preparation_of(s)));
+    out.push_back(rt::tracking_rms_after(r.log, vr.outputs(), preparation_of(s)));
   }
   return out;
 }

@@ -4,6 +4,7 @@
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/runtime/sim_daq.hpp>
 
+#include <cmath>
 #include <stdexcept>
 
 namespace smactl::runtime {
@@ -56,6 +57,28 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
   res.log.rows = std::move(sink.rows);
   res.log.saturated_samples = static_cast<int>(res.summary.saturated_ticks);
   return res;
+}
+
+double tracking_rms_after(const models::RunLog& log, const std::vector<models::OutputInfo>& outputs,
+                          double preparation_s) {
+  if (log.rows.empty()) return 0.0;
+  const std::size_t t_col = log.column("time_s");
+  double total = 0;
+  for (const models::OutputInfo& o : outputs) {
+    const std::string col = o.name + "_" + o.file_unit;
+    const std::size_t r = log.column("ref_" + col), y = log.column("true_" + col);
+    double sq = 0;
+    int n = 0;
+    for (const std::vector<double>& row : log.rows) {
+      if (row[t_col] - log.rows.front()[t_col] < preparation_s - 1e-9) continue;
+      if (std::isnan(row[r])) continue;
+      const double e = row[r] - row[y];
+      sq += e * e;
+      ++n;
+    }
+    if (n > 0) total += std::sqrt(sq / n);
+  }
+  return total;
 }
 
 }  // namespace smactl::runtime

@@ -28,4 +28,9 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
                               ControllerMode mode, const std::vector<PiConfig>& gains = {},
                               PiReference pi_reference = PiReference::automatic);
 
+/// The RMS of ref - true of a run log after its first `preparation_s` seconds, per output in file
+/// units, summed over `outputs`; rows without a reference (NaN) are left out of the sum and the count.
+double tracking_rms_after(const models::RunLog& log, const std::vector<models::OutputInfo>& outputs,
+                          double preparation_s);
+
 }  // namespace smactl::runtime
