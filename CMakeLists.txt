@@ -14,6 +14,24 @@ option(SMACTL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(SMACTL_BENCH "Build the Google Benchmark programs in bench/" ON)
 
 add_compile_options(-Wall -Wextra)
+# A full test run builds twice (RelWithDebInfo and ASan), 3.2 GB with plain -g, and a CI machine's
+# disk can be nearly full (CI once failed with "No space left on device" writing /tmp/cc*.s).
+# -pipe keeps the assembler's input off /tmp; -gz compresses the debug sections, which
+# debuggers and the sanitizers' symbolizers read as they are.
+option(SMACTL_COMPRESS_DEBUG "Compress debug sections (-gz) to keep the build small" ON)
+add_compile_options(-pipe)
+if(SMACTL_COMPRESS_DEBUG)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS "-g -gz")
+  set(CMAKE_REQUIRED_LINK_OPTIONS "-gz")
+  check_cxx_source_compiles("int main() { return 0; }" SMACTL_HAVE_GZ)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(SMACTL_HAVE_GZ)
+    add_compile_options(-gz)
+    add_link_options(-gz)
+  endif()
+endif()
 if(SMACTL_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -34,4 +34,7 @@ echo "install-deps: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# The downloaded .deb files (1.4 GB for a fresh machine) are not needed once installed; the
+# builds that follow want the disk.
+"${sudo_cmd[@]}" apt-get clean
 echo "install-deps: done"

@@ -6,6 +6,12 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash scripts/install-deps.sh
 jobs=$(nproc)
+# Both builds together take about 1.1 GB with compressed debug sections (3.2 GB without).
+free_mb() { df -Pm "$root" | awk 'NR == 2 { print $4 }'; }
+echo "test: $(free_mb) MB free on $(df -P "$root" | awk 'NR == 2 { print $6 }')"
+if [ "$(free_mb)" -lt 1500 ]; then
+  echo "test: warning: under 1500 MB free; the two builds may run out of disk" >&2
+fi
 
 echo "== build (RelWithDebInfo, -Werror) =="
 cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSMACTL_WERROR=ON >/dev/null
@@ -13,7 +19,7 @@ cmake --build build -j"$jobs"
 echo "== tests =="
 (cd build && ctest --output-on-failure -j"$jobs")
 
-echo "== build (ASan + UBSan) =="
+echo "== build (ASan + UBSan) == ($(free_mb) MB free)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSMACTL_WERROR=ON -DSMACTL_SANITIZE=ON -DSMACTL_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$jobs"
 echo "== tests under ASan + UBSan =="
