@@ -12,34 +12,13 @@
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/first_order_daq.hpp"
+
 #include <cmath>
 
 namespace {
 
 namespace rt = smactl::runtime;
-
-class PlantDaq final : public rt::Daq {
- public:
-  const char* name() const override { return "plant"; }
-
- protected:
-  rt::DaqStatus do_open() override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_configure(const rt::RuntimeConfig&) override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_read(std::span<double> y) override {
-    y[0] = y_;
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_write(std::span<const double> c, std::span<double> w) override {
-    w[0] = c[0];
-    y_ = 0.99 * y_ + 0.01 * 0.01 * c[0] * std::abs(c[0]);
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_zero() override { return rt::DaqStatus::ok; }
-  void do_close() override {}
-
- private:
-  double y_ = 0;
-};
 
 class NullSink final : public rt::LogSink {
  public:
@@ -93,7 +72,7 @@ void BM_TickCompute(benchmark::State& state) {
   opt.ring_records = static_cast<std::size_t>(n) + 16;  // the producer never waits for the log thread
   std::size_t ticks = 0;
   for (auto _ : state) {
-    PlantDaq d;
+    smactl::test::FirstOrderDaq d(0.99);
     d.open();
     rt::SimulatedClock clock;
     NullSink sink;
@@ -133,7 +112,7 @@ void BM_Lateness1kHz(benchmark::State& state) {
   const rt::ScheduleData s = plant_schedule(1000, n);
   rt::RunSummary sum;
   for (auto _ : state) {
-    PlantDaq d;
+    smactl::test::FirstOrderDaq d(0.99);
     d.open();
     rt::MonotonicClock clock;
     NullSink sink;

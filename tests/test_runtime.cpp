@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "first_order_daq.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -19,37 +21,8 @@ namespace {
 
 namespace rt = smactl::runtime;
 
-/// y_{k+1} = a y_k + (1 - a) gain_per_A2 I_k |I_k| (a first-order plant under zero-order hold);
-/// records what it was sent.
-class FakeDaq final : public rt::Daq {
- public:
-  double gain_per_A2 = 0.01, a = 0.8, y = 0;
-  double max_abs_written = 0, last_written = -1;
-  int zero_calls = 0, writes = 0;
-  const char* name() const override { return "fake"; }
-
- protected:
-  rt::DaqStatus do_open() override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_configure(const rt::RuntimeConfig&) override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_read(std::span<double> out) override {
-    out[0] = y;
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_write(std::span<const double> c, std::span<double> w) override {
-    w[0] = c[0];
-    max_abs_written = std::max(max_abs_written, std::abs(c[0]));
-    last_written = c[0];
-    ++writes;
-    y = a * y + (1 - a) * gain_per_A2 * c[0] * std::abs(c[0]);
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_zero() override {
-    ++zero_calls;
-    last_written = 0;
-    return rt::DaqStatus::ok;
-  }
-  void do_close() override {}
-};
+/// The first-order plant behind the DAQ interface, with its default pole a = 0.8 per sample.
+using FakeDaq = smactl::test::FirstOrderDaq;
 
 rt::RuntimeConfig config() {
   rt::RuntimeConfig c;

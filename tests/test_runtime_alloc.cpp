@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "first_order_daq.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -29,30 +30,6 @@ using alloc_counter::stop_counting;
 namespace {
 
 namespace rt = smactl::runtime;
-
-/// A first-order plant behind the DAQ interface; nothing in it allocates.
-class PlantDaq final : public rt::Daq {
- public:
-  const char* name() const override { return "plant"; }
-
- protected:
-  rt::DaqStatus do_open() override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_configure(const rt::RuntimeConfig&) override { return rt::DaqStatus::ok; }
-  rt::DaqStatus do_read(std::span<double> y) override {
-    y[0] = y_;
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_write(std::span<const double> c, std::span<double> w) override {
-    w[0] = c[0];
-    y_ = 0.9 * y_ + 0.1 * 0.01 * c[0] * std::abs(c[0]);
-    return rt::DaqStatus::ok;
-  }
-  rt::DaqStatus do_zero() override { return rt::DaqStatus::ok; }
-  void do_close() override {}
-
- private:
-  double y_ = 0;
-};
 
 TEST(RuntimeAlloc, CountingWorks) {
   start_counting();
@@ -92,7 +69,7 @@ TEST(RuntimeAlloc, NoAllocationAcrossTwentyThousandTicks) {
     s.ref_si[0].push_back(k % 2000 < 1000 ? 1e-3 : 2e-3);
     s.current_A[0].push_back(0.3);
   }
-  PlantDaq d;
+  smactl::test::FirstOrderDaq d(0.9);  // nothing in it allocates
   ASSERT_EQ(d.open(), rt::DaqStatus::ok);
   rt::SimulatedClock clock;
   rt::MemoryLogSink log;

@@ -1,0 +1,47 @@
+// A DAQ test double with a first-order plant behind it, for the runtime's tests and benchmarks:
+// y_{k+1} = a y_k + (1 - a) gain_per_A2 I_k |I_k| (zero-order hold, one output, one channel).
+// It records what it was sent; nothing in it allocates, so it serves the allocation tests too.
+#pragma once
+
+#include <smactl/runtime/daq.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+
+namespace smactl::test {
+
+class FirstOrderDaq final : public runtime::Daq {
+ public:
+  /// `a` is the pole per sample (0 < a < 1), `gain_per_A2` the output per A² at steady state.
+  explicit FirstOrderDaq(double a = 0.8, double gain_per_A2 = 0.01) : a(a), gain_per_A2(gain_per_A2) {}
+
+  double a, gain_per_A2, y = 0;
+  double max_abs_written = 0, last_written = -1;
+  int zero_calls = 0, writes = 0;
+  const char* name() const override { return "first-order"; }
+
+ protected:
+  runtime::DaqStatus do_open() override { return runtime::DaqStatus::ok; }
+  runtime::DaqStatus do_configure(const runtime::RuntimeConfig&) override { return runtime::DaqStatus::ok; }
+  runtime::DaqStatus do_read(std::span<double> out) override {
+    out[0] = y;
+    return runtime::DaqStatus::ok;
+  }
+  runtime::DaqStatus do_write(std::span<const double> c, std::span<double> w) override {
+    w[0] = c[0];
+    max_abs_written = std::max(max_abs_written, std::abs(c[0]));
+    last_written = c[0];
+    ++writes;
+    y = a * y + (1 - a) * gain_per_A2 * c[0] * std::abs(c[0]);
+    return runtime::DaqStatus::ok;
+  }
+  runtime::DaqStatus do_zero() override {
+    ++zero_calls;
+    last_written = 0;
+    return runtime::DaqStatus::ok;
+  }
+  void do_close() override {}
+};
+
+}  // namespace smactl::test
