@@ -9,7 +9,8 @@ jobs=$(nproc)
 # Both builds together take about 1.3 GB (3.2 GB before -gz and the ASan build's -g1).
 free_mb() { df -Pm "$root" | awk 'NR == 2 { print $4 }'; }
 echo "test: $(free_mb) MB free on $(df -P "$root" | awk 'NR == 2 { print $6 }')"
-if [ "$(free_mb)" -lt 1500 ]; then
+mb=$(free_mb || true)
+if [ -n "$mb" ] && [ "$mb" -lt 1500 ]; then
   echo "test: warning: under 1500 MB free; the two builds may run out of disk" >&2
 fi
 

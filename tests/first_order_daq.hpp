@@ -14,7 +14,8 @@ namespace smactl::test {
 class FirstOrderDaq final : public runtime::Daq {
  public:
   /// `a` is the pole per sample (0 < a < 1), `gain_per_A2` the output per A² at steady state.
-  explicit FirstOrderDaq(double a = 0.8, double gain_per_A2 = 0.01) : a(a), gain_per_A2(gain_per_A2) {}
+  explicit FirstOrderDaq(double pole = 0.8, double gain_A2 = 0.01)
+      : a(pole), gain_per_A2(gain_A2) {}
 
   double a, gain_per_A2, y = 0;
   double max_abs_written = 0, last_written = -1;
@@ -23,7 +24,9 @@ class FirstOrderDaq final : public runtime::Daq {
 
  protected:
   runtime::DaqStatus do_open() override { return runtime::DaqStatus::ok; }
-  runtime::DaqStatus do_configure(const runtime::RuntimeConfig&) override { return runtime::DaqStatus::ok; }
+  runtime::DaqStatus do_configure(const runtime::RuntimeConfig&) override {
+    return runtime::DaqStatus::ok;
+  }
   runtime::DaqStatus do_read(std::span<double> out) override {
     out[0] = y;
     return runtime::DaqStatus::ok;
