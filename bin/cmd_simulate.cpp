@@ -189,19 +189,10 @@ void run_simulate(const SimulateOptions& o) {
     // tracking error of the true output against the reference, after the preparation segment
     j["controller"] = o.controller;
     j["preparation_s"] = preparation_s;
-    const std::size_t t = 0;
-    for (std::size_t i = 0; i < tracked_outputs.size(); ++i) {
-      const std::size_t cr = log.column("ref_" + tracked_outputs[i]), ct = log.column("true_" + tracked_outputs[i]);
-      double sq = 0, mx = 0;
-      int n = 0;
-      for (const auto& r : log.rows) {
-        if (r[t] - log.rows.front()[t] < preparation_s - 1e-9) continue;
-        const double e = r[cr] - r[ct];
-        sq += e * e;
-        mx = std::max(mx, std::abs(e));
-        ++n;
-      }
-      j["tracking"][tracked_outputs[i]] = {{"rms", n ? std::sqrt(sq / n) : 0.0}, {"max_abs", mx}};
+    for (const std::string& out : tracked_outputs) {
+      // an open loop's schedule may have no reference for an output: no tracking error to give
+      const runtime::TrackingError e = runtime::tracking_error_after(log, out, preparation_s);
+      if (e.samples > 0) j["tracking"][out] = {{"rms", e.rms}, {"max_abs", e.max_abs}};
     }
   }
   if (o.json) {

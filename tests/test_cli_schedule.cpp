@@ -8,6 +8,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -42,6 +45,44 @@ TEST_F(CliSchedule, InverseScheduleRunsThroughTheControllers) {
     const auto k = nlohmann::json::parse(r.out);
     EXPECT_GT(k["tracking"]["q_mm"]["rms"].get<double>(), 0.0) << c;
   }
+}
+
+// An open loop needs no reference: a schedule without its ref_ column runs, and the JSON has no
+// tracking error for that output (before: "rms": null, the NaN references summed in).
+TEST_F(CliSchedule, OpenLoopScheduleWithoutAReferenceHasNoTrackingError) {
+  trajectory();
+  ASSERT_EQ(smactl("schedule --rig mass --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv")).exit_code, 0);
+  std::string kept;
+  std::vector<std::size_t> cols;
+  std::istringstream in(read_text(path("s.csv")));
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("#", 0) == 0) {
+      kept += line + "\n";
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::istringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    if (cols.empty()) {  // the header: keep time_s and the currents
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        if (cells[i].rfind("ref_", 0) != 0 && cells[i].rfind("pred_", 0) != 0) cols.push_back(i);
+      }
+    }
+    for (std::size_t i = 0; i < cols.size(); ++i) kept += (i ? "," : "") + cells[cols[i]];
+    kept += "\n";
+  }
+  ASSERT_EQ(kept.find("ref_"), std::string::npos);
+  smactl::cli_test::write_text(path("noref.csv"), kept);
+  const auto r = smactl("simulate --rig mass --schedule " + qpath("noref.csv") + " --controller ol -o " +
+                        qpath("run.csv") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto k = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(k.contains("tracking") && k["tracking"].contains("q_mm")) << r.out;
+  // the pi controller needs the reference and says which column
+  const auto pi = smactl("simulate --rig mass --schedule " + qpath("noref.csv") + " --controller pi -o " +
+                         qpath("run2.csv"));
+  EXPECT_NE(pi.exit_code, 0);
+  EXPECT_CONTAINS(pi.err, "ref_q_mm");
 }
 
 TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {

@@ -4,6 +4,7 @@
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/runtime/sim_daq.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -59,24 +60,30 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
   return res;
 }
 
+TrackingError tracking_error_after(const models::RunLog& log, const std::string& output_column,
+                                   double preparation_s) {
+  TrackingError out;
+  if (log.rows.empty()) return out;
+  const std::size_t t_col = log.column("time_s");
+  const std::size_t r = log.column("ref_" + output_column), y = log.column("true_" + output_column);
+  double sq = 0;
+  for (const std::vector<double>& row : log.rows) {
+    if (row[t_col] - log.rows.front()[t_col] < preparation_s - 1e-9) continue;
+    if (std::isnan(row[r])) continue;
+    const double e = row[r] - row[y];
+    sq += e * e;
+    out.max_abs = std::max(out.max_abs, std::abs(e));
+    ++out.samples;
+  }
+  if (out.samples > 0) out.rms = std::sqrt(sq / static_cast<double>(out.samples));
+  return out;
+}
+
 double tracking_rms_after(const models::RunLog& log, const std::vector<models::OutputInfo>& outputs,
                           double preparation_s) {
-  if (log.rows.empty()) return 0.0;
-  const std::size_t t_col = log.column("time_s");
   double total = 0;
   for (const models::OutputInfo& o : outputs) {
-    const std::string col = o.name + "_" + o.file_unit;
-    const std::size_t r = log.column("ref_" + col), y = log.column("true_" + col);
-    double sq = 0;
-    int n = 0;
-    for (const std::vector<double>& row : log.rows) {
-      if (row[t_col] - log.rows.front()[t_col] < preparation_s - 1e-9) continue;
-      if (std::isnan(row[r])) continue;
-      const double e = row[r] - row[y];
-      sq += e * e;
-      ++n;
-    }
-    if (n > 0) total += std::sqrt(sq / n);
+    total += tracking_error_after(log, o.name + "_" + o.file_unit, preparation_s).rms;
   }
   return total;
 }

@@ -10,6 +10,9 @@
 #include <smactl/runtime/pi.hpp>
 #include <smactl/trajectories/schedule.hpp>
 
+#include <cstddef>
+#include <string>
+
 namespace smactl::runtime {
 
 /// PI configuration of each channel of a rig (gains from the rig file's `pi:` section).
@@ -27,6 +30,15 @@ struct ClosedLoopResult {
 ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Schedule& schedule,
                               ControllerMode mode, const std::vector<PiConfig>& gains = {},
                               PiReference pi_reference = PiReference::automatic);
+
+/// ref - true of one output of a run log (columns ref_<output_column>, true_<output_column>, file
+/// units) after its first `preparation_s` seconds; rows without a reference (NaN) are left out.
+struct TrackingError {
+  double rms = 0, max_abs = 0;
+  std::size_t samples = 0;  ///< 0: the output has no reference after the preparation
+};
+TrackingError tracking_error_after(const models::RunLog& log, const std::string& output_column,
+                                   double preparation_s);
 
 /// The RMS of ref - true of a run log after its first `preparation_s` seconds, per output in file
 /// units, summed over `outputs`; rows without a reference (NaN) are left out of the sum and the count.
