@@ -1,6 +1,7 @@
 include(GoogleTest)
 add_executable(smactl_tests
   test_constitutive.cpp
+  test_temperature_driver.cpp
   test_material.cpp
   test_csv.cpp
   test_beam_thermal.cpp

@@ -260,7 +260,7 @@ struct TemperatureDriverOptions {
   double theta_max_C = 100.0;
   /// Where several temperatures satisfy the step equally (two roots of the quadratic, or a
   /// degenerate line with pi_theta = 0), the one nearest this is taken; NaN means the previous
-  /// temperature. The open loop sets it to the temperature of the loop side it heads for.
+  /// temperature (what the open loop uses, docs/model.md).
   double target_C = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -406,7 +406,9 @@ Candidate solve_line_temperature(const AffineLine<T>& l, const T& e, const T& p,
 /// (xi = 1) or MA (xi = 0) side (again a quadratic), past a vertex onto the elastic martensite
 /// or austenite line. Of two roots the one inside the material's range nearest the target
 /// (default: the previous temperature) is taken; a degenerate line (pi_theta = 0) is reported
-/// with status `degenerate` and resolved the same way.
+/// with status `degenerate` and resolved the same way. A solution outside the range is not
+/// admissible: the next line of the chain is tried, and `out_of_range` is returned only when no
+/// line has a solution inside the range.
 template <class T, class C>
 DriverResult<T> temperature_from_strain_stress(const BilinearCoefficients<C>& c,
                                                const WireState<T>& previous, const T& strain,
@@ -428,6 +430,19 @@ DriverResult<T> temperature_from_strain_stress(const BilinearCoefficients<C>& c,
     return out;
   };
 
+  // A root outside the material's range is not admissible (§2.4.3): such a solution falls
+  // through to the transformation sides and is returned only when no side has one in range.
+  DriverResult<T> outside;
+  bool have_outside = false;
+  const auto admissible = [&]() {
+    if (out.status != DriverStatus::out_of_range) return true;
+    if (!have_outside) {
+      outside = out;
+      have_outside = true;
+    }
+    return false;
+  };
+
   // Elastic trial at fixed m: xi may leave [0,1] only at the pure phases.
   const double xi_lo = m0 <= 0.0 ? -inf : 0.0;
   const double xi_hi = m0 >= 1.0 ? inf : 1.0;
@@ -440,10 +455,14 @@ DriverResult<T> temperature_from_strain_stress(const BilinearCoefficients<C>& c,
     const double xv = detail::value_of(free);
     if (xv >= xi_lo - 1e-12 && xv <= xi_hi + 1e-12) {
       out.state = {previous.m, free, theta};
-      return finish(cand, Branch::elastic);
+      finish(cand, Branch::elastic);
+      if (admissible()) return out;
+      go_am = m0 < 1.0;
+      go_ma = m0 > 0.0;
+    } else {
+      go_am = xv > xi_hi;
+      go_ma = xv < xi_lo;
     }
-    go_am = xv > xi_hi;
-    go_ma = xv < xi_lo;
   } else {
     go_am = m0 < 1.0;
     go_ma = m0 > 0.0;
@@ -480,11 +499,12 @@ DriverResult<T> temperature_from_strain_stress(const BilinearCoefficients<C>& c,
     return true;
   };
 
-  if (go_am && try_side(true)) return out;
-  if (go_ma && try_side(false)) return out;
+  if (go_am && try_side(true) && admissible()) return out;
+  if (go_ma && try_side(false) && admissible()) return out;
   // The trial's nearest root pointed one way but that side has no solution: try the other.
-  if (!go_am && m0 < 1.0 && try_side(true)) return out;
-  if (!go_ma && m0 > 0.0 && try_side(false)) return out;
+  if (!go_am && m0 < 1.0 && try_side(true) && admissible()) return out;
+  if (!go_ma && m0 > 0.0 && try_side(false) && admissible()) return out;
+  if (have_outside) return outside;
   out.state = previous;
   out.status = DriverStatus::no_solution;
   return out;
