@@ -182,6 +182,47 @@ TEST(InverseModel, InterpolationRemovesTheCurrentSpikesAtTheStartOfTransformatio
   EXPECT_LT(jump_with, 0.5 * jump_without);
 }
 
+TEST(InverseModel, ReversalSampleTakesTheElasticRate) {
+  // §2.4.3: the rate is 2.62 (m fixed) unless the state is on a side and the motion goes on
+  // transforming (2.63). Where a sawtooth turns round, the wire leaves its side into the loop, so
+  // the current steps at the turn's own sample (the elastic rate), not one sample later: at the
+  // lower turn (the wire starts to lengthen) the elastic rate asks for fast cooling, zero current.
+  md::Rig r = md::resolve_rig("mass");
+  r.mismatch = md::Mismatch{};
+  const double dt = 1.0 / r.sample_rate_Hz, period_s = 10.0;
+  DesiredMotion m;
+  m.outputs_si.assign(1, {});
+  for (int k = 0; k * dt <= 4 * period_s + 1e-9; ++k) {
+    const double phase = std::fmod(k * dt / period_s, 1.0);
+    m.time_s.push_back(k * dt);
+    m.outputs_si[0].push_back(6e-3 + 1.5e-3 * (phase < 0.5 ? 4 * phase - 1 : 3 - 4 * phase));
+  }
+  const InverseResult res = inverse_schedule(r, m);
+  const trajectories::Schedule& s = res.schedule;
+  const std::size_t offset = s.rows() - m.time_s.size();  // the preparation's rows
+  int lower = 0, upper = 0;
+  for (std::size_t k = 1; k + 1 < m.time_s.size(); ++k) {
+    const double before = m.outputs_si[0][k] - m.outputs_si[0][k - 1];
+    const double after = m.outputs_si[0][k + 1] - m.outputs_si[0][k];
+    if (before * after >= 0 || m.time_s[k] < period_s) continue;  // after the first period
+    const double previous = s.current_A[0][offset + k - 1];
+    const double current = s.current_A[0][offset + k];
+    const double next = s.current_A[0][offset + k + 1];
+    std::printf("[ reversal ] t = %.2f s: %.3f A (before %.3f A, after %.3f A)\n", m.time_s[k],
+                current, previous, next);
+    EXPECT_LT(std::abs(current - next), std::abs(current - previous))
+        << "the turn at t = " << m.time_s[k] << " s: the current's step comes after the turn";
+    if (after > 0) {
+      EXPECT_EQ(current, 0.0) << "the lower turn at t = " << m.time_s[k] << " s";
+      ++lower;
+    } else {
+      ++upper;
+    }
+  }
+  EXPECT_EQ(lower, 3);
+  EXPECT_EQ(upper, 3);
+}
+
 TEST(InverseModel, QuasiStaticOpenLoopLagsTheFullOne) {
   // 3.10 leaves out tau theta_dot: on the model it lags where the full open loop (3.5) does not
   const md::Rig r = unlimited("mass");

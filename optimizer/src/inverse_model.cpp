@@ -134,9 +134,16 @@ ActiveTry try_active(const ModelWire& a, const ModelWire* p, int dof, const std:
   const double e_dot = (e1 - e0) / dt, p_dot = (p1 - p0) / dt;
   double theta_dot = 0;
   if (o.temperature_rate) {
+    // §2.4.3: 2.62 with m fixed; 2.63 only where the state is on a side and that rate's xi_dot
+    // carries it on transforming. The branch the driver arrived on is the past sample's motion:
+    // at a reversal it would keep 2.63 for one sample too long.
+    const double theta_dot_elastic =
+        md::rates_for_strain_stress_rates(mat.coeffs, r.state, md::Branch::elastic, e_dot, p_dot)
+            .theta_dot_K_per_s;
+    const md::Branch rate_branch = md::branch_for_rates(mat.coeffs, r.state, e_dot, theta_dot_elastic);
     theta_dot = o.interpolate
-                    ? md::interpolated_temperature_rate(mat.coeffs, r.state, r.branch, e_dot, p_dot)
-                    : md::rates_for_strain_stress_rates(mat.coeffs, r.state, r.branch, e_dot, p_dot)
+                    ? md::interpolated_temperature_rate(mat.coeffs, r.state, rate_branch, e_dot, p_dot)
+                    : md::rates_for_strain_stress_rates(mat.coeffs, r.state, rate_branch, e_dot, p_dot)
                           .theta_dot_K_per_s;
   }
   const md::LumpedThermal& th = a.info.thermal;
