@@ -230,11 +230,17 @@ TEST(BeamThermalRefinement, WireTemperaturesConverge) {
   }
 }
 
-// Test 5. §5.3.3: steady state with only the top wires heated (thesis, Fig. 5.5: the top wires
-// reach about 60 C at 0.6 A).
+// Test 5. §5.3.3: steady state with only the top wires heated. The thesis's 60 C at 0.6 A is where
+// Table 5.9's resistivity with H = 22 W/m^2K puts the section's surface: in the steady state all
+// the Joule heat leaves through the perimeter, and H was fitted to measured surface transients
+// (Fig. 5.4) with that resistivity. The wires sit well above the surface (PP conducts 0.15 W/mK);
+// the thesis's 3D mesh, 4 elements across the 1.6 mm with the wires as trusses, could not resolve
+// that, which is why it turns to the 2D section "with a higher accuracy" (§5.3.3). docs/rigs.md.
 TEST(BeamThermalSteadyState, TopWiresHeatedThesisPlausibility) {
-  CrossSectionThermal fem(BeamCrossSection{}, BeamThermalProperties{}, 3, 0.02);
-  const double amb = BeamThermalProperties{}.ambient_C;
+  const BeamCrossSection geometry;
+  const BeamThermalProperties props;
+  CrossSectionThermal fem(geometry, props, 3, 0.02);
+  const double amb = props.ambient_C;
   fem.set_steady_state(0.3, 0);
   const double top3 = fem.wire_temperature_C(BeamSide::top);
   const double bottom3 = fem.wire_temperature_C(BeamSide::bottom);
@@ -243,6 +249,8 @@ TEST(BeamThermalSteadyState, TopWiresHeatedThesisPlausibility) {
   fem.set_steady_state(0.6, 0);
   const double top6 = fem.wire_temperature_C(BeamSide::top);
   const double bottom6 = fem.wire_temperature_C(BeamSide::bottom);
+  const double surf_top6 = fem.surface_temperature_C(BeamSide::top);
+  const double surf_bottom6 = fem.surface_temperature_C(BeamSide::bottom);
   std::printf(
       "[ steady ] 0.3 A: top wire %.3f C, bottom wire %.3f C, surface top %.3f / bottom "
       "%.3f C\n",
@@ -250,13 +258,21 @@ TEST(BeamThermalSteadyState, TopWiresHeatedThesisPlausibility) {
   std::printf(
       "[ steady ] 0.6 A: top wire %.3f C, bottom wire %.3f C, surface top %.3f / bottom "
       "%.3f C\n",
-      top6, bottom6, fem.surface_temperature_C(BeamSide::top),
-      fem.surface_temperature_C(BeamSide::bottom));
-  // Measured (refinement 3): 0.3 A: top wire 38.74 C, bottom wire 32.54 C, surface 31.54 /
-  // 31.29 C; 0.6 A: top wire 88.94 C, bottom wire 64.16 C, surface 60.15 / 59.17 C. The thesis
-  // gives about 60 C for the top wires at 0.6 A: our surface is there, the wires are ~29 K above
-  // it (lateral spreading through PP, kappa = 0.15). The wire x-position is our assumption, and
-  // the thesis fitted H with its 3D model, so only robust facts are asserted.
+      top6, bottom6, surf_top6, surf_bottom6);
+  // Energy balance of the section: two wires' Joule heat per metre over H times the perimeter.
+  const double heat_W_per_m = 2 * 0.6 * 0.6 * props.wire_resistivity_ohm_m / geometry.wire_area_m2();
+  const double perimeter_m = 2 * (geometry.width_m + geometry.thickness_m);
+  const double mean_surface_C = amb + heat_W_per_m / (props.heat_transfer_W_per_m2K * perimeter_m);
+  // The resistivity that would put the top wires at 60 C instead (the rise is linear in r_el).
+  const double r_el_for_60C = props.wire_resistivity_ohm_m * (60.0 - amb) / (top6 - amb);
+  std::printf(
+      "[ steady ] 0.6 A: %.2f W/m of Joule heat, perimeter-mean surface %.2f C (energy balance); "
+      "top wires at 60 C would need r_el = %.3g ohm m, whose surface would be at %.2f / %.2f C\n",
+      heat_W_per_m, mean_surface_C, r_el_for_60C,
+      amb + (surf_top6 - amb) * r_el_for_60C / props.wire_resistivity_ohm_m,
+      amb + (surf_bottom6 - amb) * r_el_for_60C / props.wire_resistivity_ohm_m);
+  EXPECT_NEAR(surf_top6, 60.0, 2.0) << "the thesis's 60 C, on the surface";
+  EXPECT_NEAR(surf_bottom6, 60.0, 2.0);
   EXPECT_GT(top6 - amb, 20.0);
   EXPECT_GT(top6, top3);
   EXPECT_GT(top3, bottom3);
