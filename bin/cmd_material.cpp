@@ -127,20 +127,28 @@ void add_material_commands(CLI::App& app) {
   auto* fit = material->add_subcommand("fit-thesis", "Fit a material to the thesis's wire facts (NLopt); how niti-default was made");
   fit->add_option("-o,--output", *out, "Output material file")->required();
   fit->add_option("--evaluations", *evals, "Objective evaluations")->capture_default_str();
-  fit->callback([out, evals] {
+  auto stiffer = std::make_shared<bool>(false);
+  fit->add_flag("--austenite-stiffer", *stiffer,
+                "Keep the austenite modulus E_A at least the martensite modulus E_M, as in real NiTi");
+  fit->callback([out, evals, stiffer] {
     const auto t0 = std::chrono::steady_clock::now();
+    optimizer::ThesisFitOptions options;
+    options.austenite_at_least_as_stiff = *stiffer;
     const auto result = optimizer::fit_thesis_wire_material(*evals, [&](int n, double best) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::cerr << "fit-thesis: " << n << " evaluations, best objective " << best << ", " << num(s, 3) << " s\n";
-    });
+    }, options);
     std::ofstream os(*out);
     if (!os) throw UserError(*out + ": cannot write");
-    os << "# Made by: smactl material fit-thesis -o " << *out << " --evaluations " << *evals << "\n";
+    os << "# Made by: smactl material fit-thesis -o " << *out << " --evaluations " << *evals
+       << (*stiffer ? " --austenite-stiffer" : "") << "\n";
     os << "# objective " << result.objective << " after " << result.evaluations << " evaluations\n";
     os << models::to_yaml(result.material);
     os.close();
     std::cout << "fit-thesis: objective " << result.objective << " after " << result.evaluations
               << " evaluations -> " << *out << "\n";
+    std::cout << "fit-thesis: E_A " << num(result.austenite_modulus_GPa, 4) << " GPa, E_M "
+              << num(result.martensite_modulus_GPa, 4) << " GPa\n";
     print_thesis_table(result.material, false, false);
   });
 }

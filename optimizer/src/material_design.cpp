@@ -65,6 +65,13 @@ double weight_for(const std::string& q) {
   return 1.0;
 }
 
+// ThesisFitOptions::austenite_at_least_as_stiff: martensite 1 % stiffer than austenite costs 1e4,
+// far above any objective the facts give (about 1), so E_M <= E_A to within rounding.
+double stiffness_penalty(const double* x) {
+  const double excess = std::max(0.0, x[6] - x[4]);  // log(E_M / E_A)
+  return 1e8 * excess * excess;
+}
+
 }  // namespace
 
 double thesis_objective(const Material& mat) {
@@ -95,16 +102,19 @@ double thesis_objective(const Material& mat) {
 }
 
 ThesisMaterialFit fit_thesis_wire_material(int max_evaluations,
-                                           const std::function<void(int, double)>& progress) {
+                                           const std::function<void(int, double)>& progress,
+                                           const ThesisFitOptions& options) {
   struct Ctx {
     int evals = 0;
     double best = std::numeric_limits<double>::infinity();
     const std::function<void(int, double)>* progress;
-  } ctx{0, std::numeric_limits<double>::infinity(), &progress};
+    bool austenite_stiffer;
+  } ctx{0, std::numeric_limits<double>::infinity(), &progress, options.austenite_at_least_as_stiff};
   const auto objective = [](unsigned n, const double* x, double*, void* data) -> double {
     auto* c = static_cast<Ctx*>(data);
     (void)n;
-    const double f = thesis_objective(material_from_params(x));
+    double f = thesis_objective(material_from_params(x));
+    if (c->austenite_stiffer) f += stiffness_penalty(x);
     ++c->evals;
     c->best = std::min(c->best, f);
     if (*c->progress && c->evals % 500 == 0) (*c->progress)(c->evals, c->best);
@@ -149,7 +159,8 @@ ThesisMaterialFit fit_thesis_wire_material(int max_evaluations,
     try {
       opt.optimize(x, f);
     } catch (const std::exception&) {
-      f = thesis_objective(material_from_params(x.data()));
+      f = thesis_objective(material_from_params(x.data())) +
+          (options.austenite_at_least_as_stiff ? stiffness_penalty(x.data()) : 0.0);
     }
     if (f < best_f) {
       best_f = f;
@@ -160,6 +171,8 @@ ThesisMaterialFit fit_thesis_wire_material(int max_evaluations,
   out.material = material_from_params(best_x.data());
   out.objective = best_f;
   out.evaluations = ctx.evals;
+  out.austenite_modulus_GPa = std::exp(best_x[4]);
+  out.martensite_modulus_GPa = std::exp(best_x[6]);
   return out;
 }
 

@@ -13,6 +13,13 @@ struct ThesisMaterialFit {
   models::Material material;
   double objective = 0;     ///< weighted sum of squared relative errors
   int evaluations = 0;
+  double austenite_modulus_GPa = 0;   ///< E_A: slope of the austenite line (m = 0)
+  double martensite_modulus_GPa = 0;  ///< E_M: slope of the martensite line (m = 1)
+};
+
+struct ThesisFitOptions {
+  /// Real NiTi has E_A > E_M; true keeps E_A >= E_M (a quadratic penalty on log(E_M / E_A) > 0).
+  bool austenite_at_least_as_stiff = false;
 };
 
 /// Fits the 16 coefficients in the structure of Table 2.1 (e2a = e4a = p2a = p4a = 0: moduli and
@@ -20,7 +27,8 @@ struct ThesisMaterialFit {
 /// the unloaded austenite at 22 C at zero strain (definition of l_ref, §3.2) built into the
 /// parametrisation. `progress(evaluations, best_objective)` is called now and then.
 ThesisMaterialFit fit_thesis_wire_material(int max_evaluations,
-                                           const std::function<void(int, double)>& progress = {});
+                                           const std::function<void(int, double)>& progress = {},
+                                           const ThesisFitOptions& options = {});
 
 /// The weighted residuals the fit minimises, one per '=' row of models::compare_with_thesis.
 double thesis_objective(const models::Material& material);
