@@ -1,7 +1,7 @@
-// Speed of `smactl identify tensile` (identify/tensile.hpp, issue 6): the whole fit — every
+// Speed of `smactl identify tensile` (identify/tensile.hpp, docs/identification.md): the whole fit — every
 // start, the covariance and the identifiability analysis — for the three shipped synthetic
 // tensile logs of 2000 samples each (examples/logs/tensile-{22,45,75}C.csv). Aim
-// (docs/performance.md): under 1 s with the default 8 starts. Also one Ceres solve alone
+// (docs/results/performance.md): under 1 s with the default 8 starts. Also one Ceres solve alone
 // (starts = 1) and one model evaluation of the three logs with Jacobian-free doubles.
 #include <smactl/identify/logs.hpp>
 #include <smactl/identify/tensile.hpp>

@@ -1,8 +1,8 @@
 // Fit times of `identify thermal` and `identify beam-thermal` on the shipped synthetic
-// transients (examples/logs/, docs/identify-thermal.md). One iteration = one complete fit
+// transients (examples/logs/, docs/identification.md). One iteration = one complete fit
 // (initial guess, Ceres solve, covariance and identifiability analysis), logs already read.
 //   BM_LumpedThermalFit: 3 wire logs x 1201 samples, tau, c, theta_inf (+ 3 initial temperatures),
-//     automatic differentiation. Aim (issue 6): under 0.1 s.
+//     automatic differentiation. Aim: under 0.1 s.
 //   BM_BeamThermalFit/<refinement>: 2 beam logs x 1501 rows (2 surfaces each), c_p, kappa, H,
 //     theta_inf (+ 2 initial temperatures), central differences through the FEM rebuilt per
 //     parameter set, FEM step 0.2 s (the logs' step).

@@ -1,4 +1,4 @@
-// Solve time of `smactl schedule --method ipopt` (issue 5; docs/ipopt.md, Speed) against the
+// Solve time of `smactl schedule --method ipopt` (docs/ipopt.md; numbers in docs/results/performance.md) against the
 // horizon length for the mass rig, and for the frame at 10 s / 50 Hz. Counters: outer and Ipopt
 // iterations, the predicted RMS of the exact model simulation (mm, 1/m), feasibility.
 #include <smactl/models/plant.hpp>

@@ -1,4 +1,4 @@
-// `smactl identify`: fit material and thermal parameters to logs (issue 6). This file owns the
+// `smactl identify`: fit material and thermal parameters to logs (docs/identification.md). This file owns the
 // `identify` verb and `identify tensile`; `thermal` and `beam-thermal` come from
 // cmd_identify_thermal.cpp when it is built (SMACTL_HAVE_IDENTIFY_THERMAL).
 #include "commands.hpp"

@@ -1,4 +1,4 @@
-// `smactl trajectory`: writes a desired-motion file (DESIGN.md "trajectory (CSV)") from the
+// `smactl trajectory`: writes a desired-motion file (docs/trajectories.md) from the
 // thesis's generators: periodic waves (§3.2.2, §4.7.1, §5.6), a hold, the finger-tip circle
 // (4.12), the loaded finger (4.14-4.15) and the frame shape sets of Table 5.10.
 #include "commands.hpp"

@@ -1,4 +1,4 @@
-# Ceres identification problems (issue 6): tolerant log readers shared by the fits (logs.cpp),
+# Ceres identification problems (docs/identification.md): tolerant log readers shared by the fits (logs.cpp),
 # material from tensile logs (tensile.cpp), lumped and beam thermal fits (thermal.cpp).
 add_library(smactl_identify src/logs.cpp src/tensile.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/thermal.cpp)

@@ -10,7 +10,7 @@ add_library(smactl::runtime_sim ALIAS smactl_runtime_sim)
 target_include_directories(smactl_runtime_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
 target_link_libraries(smactl_runtime_sim PUBLIC smactl::runtime smactl::models smactl::trajectories)
 
-# Runtime core (issue 7, docs/runtime.md): DAQ lifecycle, loop, safety, log ring, sim-remote
+# Runtime core (docs/runtime.md): DAQ lifecycle, loop, safety, log ring, sim-remote
 # client, fault injection. Depends on nothing but the C++ library and pthreads.
 find_package(Threads REQUIRED)
 add_library(smactl_runtime_core src/config.cpp src/schedule.cpp src/clock.cpp src/daq.cpp src/loop.cpp

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Writes the synthetic tensile logs of examples/logs/ (issue 6): `smactl model eval` walks a
+# Writes the synthetic tensile logs of examples/logs/ (docs/identification.md): `smactl model eval` walks a
 # strain history at a constant temperature through the known material
 # examples/materials/niti-synthetic.yaml (not the default), and awk adds seeded Gaussian noise of
 # 2 MPa (Box-Muller on awk's rand(); the shipped files came from mawk/gawk as installed here, so

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Writes the synthetic transient logs of examples/logs/ (issue 6, docs/identify-thermal.md):
+# Writes the synthetic transient logs of examples/logs/ (docs/identification.md):
 #   transient-0.3A.csv, -0.5A.csv, -0.7A.csv   free wire, lumped model 2.39 (exact ZOH) with
 #       tau 5.2 s, c 230 K/A^2, theta_inf 23.5 C; at rest 1 s, heated 30 s, cooling to 60 s; 20 Hz
 #   beam-transient-0.3A.csv, -0.61A.csv        the built-in beam rig's cross-section FEM

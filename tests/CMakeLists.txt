@@ -32,7 +32,7 @@ target_compile_definitions(smactl_cli_tests PRIVATE SMACTL_BIN="$<TARGET_FILE:sm
 add_dependencies(smactl_cli_tests smactl)
 gtest_discover_tests(smactl_cli_tests DISCOVERY_TIMEOUT 60)
 
-# The runtime (issue 7): its own executables, so that they do not relink smactl_tests.
+# The runtime (docs/runtime.md): its own executables, so that they do not relink smactl_tests.
 add_executable(smactl_runtime_tests test_runtime.cpp test_runtime_sim.cpp)
 target_link_libraries(smactl_runtime_tests PRIVATE smactl::runtime_core smactl::runtime_sim GTest::gtest_main)
 target_compile_definitions(smactl_runtime_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -52,7 +52,7 @@ target_compile_definitions(smactl_runtime_cli_tests PRIVATE SMACTL_BIN="$<TARGET
 add_dependencies(smactl_runtime_cli_tests smactl smactl-run)
 gtest_discover_tests(smactl_runtime_cli_tests DISCOVERY_TIMEOUT 60)
 
-# The frame's camera (issue 9, docs/camera.md): unit tests in their own executable, CLI tests too.
+# The frame's camera (docs/camera.md): unit tests in their own executable, CLI tests too.
 add_executable(smactl_camera_tests test_camera.cpp test_camera_accuracy.cpp)
 target_link_libraries(smactl_camera_tests PRIVATE smactl::runtime_camera smactl::models
   smactl::runtime GTest::gtest_main)

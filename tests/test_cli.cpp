@@ -1,4 +1,4 @@
-// End-to-end tests of the `smactl` command line (DESIGN.md "Data flow and file formats"): runs
+// End-to-end tests of the `smactl` command line (docs/formats.md): runs
 // the built binary (SMACTL_BIN) with std::system, stdout and stderr redirected to files, and
 // checks exit codes (0 ok, 1 user error, 2 usage error), messages and output files.
 #include "cli_helpers.hpp"

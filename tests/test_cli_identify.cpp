@@ -52,7 +52,7 @@ TEST_F(CliIdentify, FitsTheShippedLogsAndPredictsTheHeldOutOne) {
     EXPECT_TRUE(p["sigma"].is_number()) << name;
   }
   // Recovered vertices at the log temperatures: within 3 % of the truth (the material the logs
-  // were made from), or within 2 sigma where that is larger (issue 6).
+  // were made from), or within 2 sigma where that is larger.
   const auto truth = smactl::models::load_material_file(std::string(SMACTL_SOURCE_DIR) +
                                                         "/examples/materials/niti-synthetic.yaml");
   ASSERT_EQ(j["vertices"].size(), 12u);

@@ -69,7 +69,7 @@ bool have_gnuplot() {
   return std::system("command -v gnuplot > /dev/null 2>&1") == 0;
 }
 
-// Issue 6: tau and c within 2 %, theta_inf within 0.2 K from the three shipped transients.
+// tau and c within 2 %, theta_inf within 0.2 K from the three shipped transients.
 TEST_F(CliIdentifyThermal, FitsShippedTransientsWritesYamlJsonAndPlots) {
   const Result r =
       smactl("identify thermal " + wire_logs() + " -o " + qpath("thermal.yaml") + " --json");
@@ -169,8 +169,8 @@ TEST_F(CliIdentifyThermal, MissingGnuplotSkipsPlotsWithANote) {
   EXPECT_FALSE(fs::exists(path("t-transient-0.5A.png")));
 }
 
-// Issue 6: c_p, kappa, H within 5 %. The shipped beam logs thinned to 1 Hz and fitted with
-// 0.5 s FEM steps keep this quick (the full-rate fit is in docs/identify-thermal.md).
+// c_p, kappa, H within 5 %. The shipped beam logs thinned to 1 Hz and fitted with
+// 0.5 s FEM steps keep this quick (the full-rate fit is in docs/identification.md).
 TEST_F(CliIdentifyThermal, BeamThermalFitsShippedTransients) {
   const std::string logs = thinned_beam_log("beam-transient-0.3A.csv", 5) + " " +
                            thinned_beam_log("beam-transient-0.61A.csv", 5);

@@ -317,7 +317,7 @@ TEST_F(CliRun, SmactlRunLinksNoIpoptCeresOrNlopt) {
 
 }  // namespace
 
-// `run --camera` (issue 9, docs/camera.md): the frame rig's curvatures from replayed camera
+// `run --camera` (docs/camera.md): the frame rig's curvatures from replayed camera
 // frames. Six frames rendered by `smactl camera render`; the run's meas_curvatureN_per_m must be
 // what `smactl camera measure` reports for the same frames (same detector and reconstruction:
 // equal up to the 17 significant digits both logs print, 1e-12 1/m).

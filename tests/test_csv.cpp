@@ -1,4 +1,4 @@
-// CSV I/O of DESIGN.md "Data flow and file formats": parse_csv, write_csv, format_number.
+// CSV I/O of docs/formats.md: parse_csv, write_csv, format_number.
 // Every user error must throw CsvError whose message names FILE:LINE:COLUMN and the column.
 #include <smactl/trajectories/csv.hpp>
 

@@ -239,7 +239,7 @@ TEST(IdentifyThermalSynthetic, ShippedLogsMatchGenerator) {
 // ---------------------------------------------------------------------------------------------
 // Lumped fit
 
-// Issue 6: tau and c within 2 % and theta_inf within 0.2 K on the synthetic transients.
+// tau and c within 2 % and theta_inf within 0.2 K on the synthetic transients.
 TEST(IdentifyThermalLumped, RecoversTruthFromShippedLogs) {
   const auto logs = shipped_wire_logs();
   ASSERT_EQ(logs.size(), 3u);
@@ -629,7 +629,7 @@ id::BeamTransientLog short_beam_log(double current_A, double duration_s, std::ui
   return log;
 }
 
-// Issue 6: c_p, kappa, H within 5 % (here a coarse mesh and 2 x 120 s at 2 Hz for speed; the
+// c_p, kappa, H within 5 % (here a coarse mesh and 2 x 120 s at 2 Hz for speed; the
 // shipped logs, from a finer FEM, are fitted by the next test and by the CLI and bench).
 TEST(IdentifyBeamThermal, RecoversTruthFromShortCoarseLogs) {
   const md::Rig rig = md::resolve_rig("beam");

@@ -554,7 +554,7 @@ void expect_limits(const md::Rig& r, const IpoptResult& res, double sustained_A,
 }
 
 TEST(IpoptSchedule, IpoptsOwnDerivativeCheckerFindsNoErrors) {
-  // issue 5: Ipopt's derivative_test at the warm start, first and second order, on every kind of
+  // Ipopt's derivative_test at the warm start, first and second order, on every kind of
   // NLP: one free wire (mass), a signed pair (differential), a pair of free wires both heated
   // (per wire), the beam's thermal modes. Short horizons without a preparation segment: the
   // checker of Ipopt 3.11 scans its matrices once per variable (quadratic in the horizon)
@@ -629,7 +629,7 @@ TEST(IpoptSchedule, AWarmStartThatBreaksTheSustainedLimitIsScaledToItAsAWhole) {
 }
 
 TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
-  // issue 5: a sustained-current limit where the host would melt; the thesis open loop needs
+  // A sustained-current limit where the host would melt; the thesis open loop needs
   // 0.38 A sustained (5 s window) for 0.35 1/m, so a 0.3 A limit is active
   md::Rig r = beam_model("beam");
   const LinearSolverOverride default_solver(nullptr);

@@ -621,7 +621,7 @@ TEST(VirtualRig, NoiseHasTheStatedSigmaAndIsReproducible) {
 }
 
 TEST(VirtualRig, MismatchMovesThePlantAwayFromTheModel) {
-  // DESIGN.md: without mismatch open loop would be perfect; the rig files declare some
+  // docs/rigs.md: without mismatch open loop would be perfect; the rig files declare some
   for (const std::string& name : builtin_rig_names()) {
     const Rig r = resolve_rig(name);
     ASSERT_TRUE(r.mismatch.any()) << name;

@@ -1,7 +1,7 @@
 // Desired-motion generators and trajectory files (trajectories/trajectory.hpp): the waves of
 // §3.2.2 / §4.7.1 / §5.6 and their phase conventions, exact derivatives against finite
 // differences, the finger-tip circle (4.12) through the inverse of 4.2, the loaded finger
-// (4.14-4.15), the frame shape sets of Table 5.10 and the CSV format of DESIGN.md.
+// (4.14-4.15), the frame shape sets of Table 5.10 and the CSV format of docs/trajectories.md.
 #include <smactl/models/finger.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/trajectory.hpp>

@@ -1,4 +1,4 @@
-# Synthetic test material (issue 6): niti-default's loop vertices perturbed by 3-5 %, then
+# Synthetic test material (docs/identification.md): niti-default's loop vertices perturbed by 3-5 %, then
 # validated with `smactl material check`. Factors on (strain at 50 C, strain slope, stress at
 # 50 C, stress slope): af (1.04, 1.03, 0.96, 1.04), ms (0.97, 0.96, 1.05, 0.97),
 # mf (1.02, 1.04, 1.03, 0.96), as (0.96, 0.97, 0.97, 1.03). It is the truth behind

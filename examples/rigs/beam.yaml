@@ -30,7 +30,7 @@ limits:
   max_current_A: 1.0
   max_temperature_C: 90       # polypropylene softens above ~100 C
   max_heating_rate_K_per_s: 60
-  max_sustained_current_A: 0.7  # §6: the PP "melted at higher currents" than 0.7 A held for long (issue 5)
+  max_sustained_current_A: 0.7  # §6: the PP "melted at higher currents" than 0.7 A held for long
 da:
   resolution_A: 0.0005
 sensors:

@@ -470,7 +470,7 @@ void parse_camera(const YAML::Node& root, const Reader& rd, Rig& rig) {
   rig.camera = cp;
 }
 
-// --- runtime sections (issue 7, docs/runtime.md): daq: and safety: ---
+// --- runtime sections (docs/runtime.md): daq: and safety: ---
 
 /// Output names and their file unit, channel names, of a rig (as parse_sensors/parse_pi).
 void runtime_names(const Rig& rig, std::vector<std::string>& outputs, std::string& unit,

@@ -24,7 +24,7 @@ std::vector<double> plant_outputs(const md::Plant& p) {
 }
 
 /// The motion with a preparation segment in front when it does not start at rest: a cosine
-/// blend from the rest outputs to the first desired values, then a hold (DESIGN.md, Schedules).
+/// blend from the rest outputs to the first desired values, then a hold (docs/schedules.md).
 DesiredMotion with_preparation(const DesiredMotion& m, const std::vector<double>& rest,
                                const InverseOptions& o, double dt, double& prep_s) {
   prep_s = 0;

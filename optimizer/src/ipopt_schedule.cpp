@@ -155,7 +155,7 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
 /// Newton on R(x) = 0 from x to machine precision, steps clamped to +-cap, while `usable(dR/dx)`
 /// holds. The objective must be smooth to rounding, or Ipopt's line search stalls on the noise of a
 /// loosely converged equilibrium (docs/ipopt.md, Speed). At the rounding floor the residual stops
-/// falling: the loop ends there (without this stop two thirds of the solves ran all 60 iterations,
+/// falling: the loop ends there (without this exit two thirds of the solves ran all 60 iterations,
 /// dithering by ulps). `floor` (SI) keeps the relative steps meaningful near x = 0.
 /// `backtrack`: a step that raises |R| is halved until it does not (the one-step model's kinks
 /// can send a full step past the slack end of a wire).

@@ -1,5 +1,5 @@
-// Tolerant readers of the logs a lab rig and a tensile tester write (DESIGN.md "Data flow and
-// file formats", docs/formats.md "Tensile and transient logs"). Real logs are messy; every
+// Tolerant readers of the logs a lab rig and a tensile tester write (docs/formats.md,
+// "Tensile and transient logs"). Real logs are messy; every
 // irregularity is either handled and recorded in the result's `notes`, or refused with
 // FILE:LINE and the reason — never silently misread:
 //   - CRLF, blank lines, '# key: value' metadata, spaces: handled by trajectories::parse_csv;

@@ -1,5 +1,5 @@
 // Fitting a material (the 16 bilinear coefficients, eqs. 2.22-2.26) to tensile logs with Ceres
-// (`smactl identify tensile`, issue 6).
+// (`smactl identify tensile`, docs/identification.md).
 //
 // The residual runs the constitutive model along each log's history — the strain driver
 // (return mapping 2.20-2.21 with the committed state carried from row to row, hysteresis and

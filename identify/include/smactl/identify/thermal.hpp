@@ -1,4 +1,4 @@
-// Thermal identification from heating transients (DESIGN.md identify/, issue 6):
+// Thermal identification from heating transients (docs/identification.md):
 //
 // * free wire, lumped model 2.39: tau theta_dot + theta - theta_inf = c I^2, fitted with the
 //   exact zero-order-hold recursion (current held from one row to the next) from each log's
@@ -31,7 +31,7 @@ class TransientLogError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A wire transient log (DESIGN.md: `time_s, current_A, temperature_C`), converted to s, A, deg C.
+/// A wire transient log (docs/formats.md: `time_s, current_A, temperature_C`), converted to s, A, deg C.
 /// Rows are in file order with non-decreasing time. A missing temperature (NaN or empty cell) is
 /// stored as NaN: the row's current still drives the model, the row is not fitted.
 struct TransientLog {
@@ -42,7 +42,7 @@ struct TransientLog {
   std::vector<std::string> notes;               ///< what the reader handled (units, gaps, ...)
 };
 
-/// A beam transient log (DESIGN.md: `time_s, current_top_A, current_bottom_A, surface_top_C,
+/// A beam transient log (docs/formats.md: `time_s, current_top_A, current_bottom_A, surface_top_C,
 /// surface_bottom_C`), converted to s, A, deg C; missing surface temperatures are NaN.
 struct BeamTransientLog {
   std::string source;

@@ -1,5 +1,5 @@
 // Walks a strain/stress/temperature history row by row with one of the three drivers
-// (`smactl model eval`, DESIGN.md). Each row is one return-mapping step at that row's values.
+// (`smactl model eval`, docs/formats.md). Each row is one return-mapping step at that row's values.
 #pragma once
 
 #include <smactl/models/material.hpp>

@@ -99,7 +99,7 @@ struct Limits {
   double max_current_A = 1.0;
   double max_temperature_C = 100.0;
   double max_heating_rate_K_per_s = 50.0;
-  /// Sustained-current limit per channel where the host would melt (issue 5: the beam, 0.7 A):
+  /// Sustained-current limit per channel where the host would melt (the beam, 0.7 A, §6):
   /// the exponentially weighted RMS sqrt(s_k), s_{k+1} = a s_k + (1 - a) I_k^2,
   /// a = exp(-dt / sustained_window_s), s_0 = 0, must stay <= this. Infinity: no limit.
   double max_sustained_current_A = std::numeric_limits<double>::infinity();

@@ -15,7 +15,7 @@ struct CurrentSeries {
   std::vector<std::vector<double>> current_A;  ///< [row][channel]
 };
 
-/// A run log (DESIGN.md run-log columns): time_s, meas_<output>_<unit>, the plant's true outputs
+/// A run log (docs/formats.md, run log): time_s, meas_<output>_<unit>, the plant's true outputs
 /// true_<output>_<unit>, current_<channel>_A as written by the DA, and per wire
 /// temperature_<wire>_C, m_<wire>, stress_<wire>_MPa.
 struct RunLog {

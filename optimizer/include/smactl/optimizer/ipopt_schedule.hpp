@@ -1,4 +1,4 @@
-// Optimal current schedules with Ipopt (DESIGN.md, Schedules; docs/ipopt.md): per-sample squared
+// Optimal current schedules with Ipopt (docs/ipopt.md, docs/design/branch-fixing.md): per-sample squared
 // currents u_k = I_k^2 under zero-order hold are the decision variables; the wire temperatures
 // follow a linear state-space model (free wires: the exact recursion of 2.39; embedded beam wires:
 // a modal reduction of the FEM 5.28, corrected to the exact FEM at every outer iteration), as

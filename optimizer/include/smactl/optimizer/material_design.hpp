@@ -1,6 +1,6 @@
 // Design study: choose a physically consistent material that reproduces what the thesis
 // reports about its wire (models/thesis_wire.hpp), since Table 2.1 as printed is unusable
-// (DESIGN.md). A weighted least-squares fit with NLopt; the result is the shipped default.
+// (docs/design/default-material.md). A weighted least-squares fit with NLopt; the result is the shipped default.
 #pragma once
 
 #include <smactl/models/material.hpp>

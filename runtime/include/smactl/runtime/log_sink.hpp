@@ -1,4 +1,4 @@
-// Log sinks: the run-log CSV of DESIGN.md ('# key: value' metadata, one header row, numbers in
+// Log sinks: the run-log CSV of docs/formats.md ('# key: value' metadata, one header row, numbers in
 // shortest round-trip form, safety events as '# event: ...' lines at the point they happened),
 // and an in-memory sink for tests and tuning.
 #pragma once

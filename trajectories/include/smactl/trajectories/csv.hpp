@@ -1,4 +1,4 @@
-// CSV files of DESIGN.md: one header row whose column names carry their unit (time_s, force_N),
+// CSV files (docs/formats.md): one header row whose column names carry their unit (time_s, force_N),
 // '# key: value' metadata lines, numbers in every data cell. Errors name file, line, column.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Plots with gnuplot (DESIGN.md: PNG and SVG via gnuplot). gnuplot is optional at run time: the
+// Plots with gnuplot (PNG and SVG via gnuplot). gnuplot is optional at run time: the
 // caller says what was skipped when it is missing. The program is $SMACTL_GNUPLOT, else gnuplot.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Reports of run logs (DESIGN.md run-log columns): tracking statistics, limit checks, plots, and
+// Reports of run logs (docs/formats.md, run log): tracking statistics, limit checks, plots, and
 // a small document rendered as Markdown and HTML. Used by `smactl report` and `smactl demo`.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Schedule files (DESIGN.md): the open-loop input per channel at the rig's sample rate, with the
+// Schedule files (docs/schedules.md): the open-loop input per channel at the rig's sample rate, with the
 // reference and the model's prediction. CSV with metadata:
 //   # format: smactl-schedule/1
 //   # rig: <name>            # method: inverse | ipopt      # sample_rate_Hz: 20

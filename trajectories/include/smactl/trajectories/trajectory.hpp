@@ -1,4 +1,4 @@
-// Desired motions (DESIGN.md "trajectory (CSV)"): a table of `time_s` and one column per output
+// Desired motions (docs/trajectories.md): a table of `time_s` and one column per output
 // whose name carries its unit (q_mm; phi1_rad, phi2_rad; x_mm, y_mm; curvature_per_m;
 // curvature1_per_m .. curvature4_per_m; a known finger tip load tip_force_x_N, tip_force_y_N).
 // Generators for the thesis's trajectories: periodic waves (§3.2.2, §4.7.1, §5.6), holds, ramps

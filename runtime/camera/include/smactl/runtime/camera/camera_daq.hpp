@@ -1,4 +1,4 @@
-// The frame's camera as the runtime's curvature sensor (issue 9, docs/camera.md): a DAQ
+// The frame's camera as the runtime's curvature sensor (docs/camera.md): a DAQ
 // decorator that drives the inner backend's lifecycle, forwards its writes (the currents) and
 // replaces the four curvature readings with the camera's (5.35-5.40). A camera that yields no
 // measurement (marker lost, source error, replay exhausted) is a read_error of the DAQ, so the
