@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 5's table: on the simulated rigs with their default mismatch, RMS tracking error over the
+# The Ipopt schedules' tracking table (docs/results/ipopt-tracking.md): on the simulated rigs with their default mismatch, RMS tracking error over the
 # last two periods for PI alone, the thesis open loop + PI, Ipopt + PI (with the PI reference the
 # schedule advises, then on the plan and on the reference whatever it advises) and Ipopt alone;
 # the thesis open loop's and the Ipopt schedule's own predicted RMS on the model (what the
@@ -21,12 +21,15 @@
 #     thesis OL + PI and Ipopt + PI (advised) on the 1.5 mm waves for mismatch seeds 1..N, the
 #     same schedules every time (they are made on the nominal model); a table of both RMS per seed
 #     and how often Ipopt + PI is worse. The rig files use seed 3.
-#   scripts/ipopt-tracking.sh --sensitivity [rig ...]   (default: mass; mass or bias-spring)
+#   scripts/ipopt-tracking.sh --sensitivity [rig ...]   (default: mass bias-spring)
 #     the thermal model's error alone: the sawtooth and sinusoid at 10 s (schedules made on the
 #     nominal model) on rig copies whose only mismatch is tau and c scaled by 0.9 ... 1.1; thesis
-#     OL + PI and Ipopt + PI on the plan and on the reference (docs/ipopt.md, Why, with numbers).
+#     OL + PI and Ipopt + PI on the plan and on the reference.
 # IPOPT_FLAGS (environment): more flags for every `smactl schedule --method ipopt`, e.g.
 #   IPOPT_FLAGS="--one-step-iterations 6" (docs/ipopt.md, the one-step model).
+# Run over the default rigs and without IPOPT_FLAGS, each mode writes its file in docs/results/
+# (ipopt-tracking.md, ipopt-tracking-seeds.md, ipopt-tracking-sensitivity.md) and prints it;
+# with a list of rigs or IPOPT_FLAGS it only prints (a study, not the table).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -38,15 +41,21 @@ sensitivity=0
 if [ "${1:-}" = --seeds ]; then
   seeds=$2
   shift 2
+  explicit_rigs=$#
   [ $# -eq 0 ] && set -- differential differential-per-wire
 fi
 if [ "${1:-}" = --sensitivity ]; then
   sensitivity=1
   shift
-  [ $# -eq 0 ] && set -- mass
+  explicit_rigs=$#
+  [ $# -eq 0 ] && set -- mass bias-spring
 fi
 rigs=("$@")
+explicit_rigs=${explicit_rigs:-${#rigs[@]}}
 [ ${#rigs[@]} -eq 0 ] && rigs=(mass bias-spring differential differential-per-wire finger finger-per-wire frame)
+. scripts/results.sh
+if [ "$explicit_rigs" -gt 0 ] || [ -n "${IPOPT_FLAGS:-}" ]; then RESULTS_WRITE=0; fi
+build=$(dirname "$(dirname "$smactl")")
 
 # rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
 # periods, pooled over every output column (both joints, all four beams), times SCALE. A run that
@@ -124,6 +133,11 @@ seed_row() {
 }
 
 if [ "$sensitivity" -eq 1 ]; then
+  results_args="--sensitivity"
+  results_begin docs/results/ipopt-tracking-sensitivity.md "Ipopt schedules: sensitivity to the thermal model's error" "$build"
+  echo "Schedules made on the nominal model, run on rig copies whose only mismatch is tau and c"
+  echo "scaled; RMS error (mm) over the last two periods."
+  echo
   echo "| rig | shape | period (s) | tau scale | c scale | thesis OL + PI | Ipopt + PI on the plan | Ipopt + PI on the reference |"
   echo "|---|---|---:|---:|---:|---:|---:|---:|"
   for rig in "${rigs[@]}"; do
@@ -155,10 +169,16 @@ if [ "$sensitivity" -eq 1 ]; then
       done
     done
   done
+  results_end
   exit 0
 fi
 
 if [ "$seeds" -gt 0 ]; then
+  results_args="--seeds $seeds"
+  results_begin docs/results/ipopt-tracking-seeds.md "Ipopt schedules: the differential's mismatch seeds" "$build"
+  echo "Thesis OL + PI / Ipopt + PI (advised PI reference), RMS error (mm) over the last two periods,"
+  echo "the same schedules on mismatch seeds 1..$seeds (the rig files use seed 3)."
+  echo
   header="| rig | shape | period (s) |"
   rule="|---|---|---:|"
   for ((n = 1; n <= seeds; n++)); do header="$header seed $n: thesis OL + PI / Ipopt + PI |"; rule="$rule---:|"; done
@@ -178,8 +198,14 @@ if [ "$seeds" -gt 0 ]; then
       done
     done
   done
+  results_end
   exit 0
 fi
+
+results_begin docs/results/ipopt-tracking.md "Ipopt schedules: tracking on the simulated rigs" "$build"
+echo "RMS tracking error over the last two periods on the simulated rigs with their default"
+echo "mismatch (mm; finger: degrees over both joints; frame: 1/m over the four beams). Columns: docs/ipopt.md."
+echo
 
 echo "| rig | shape | period (s) | PI alone | thesis OL + PI | Ipopt + PI (advised PI reference) | Ipopt + PI on the plan | Ipopt + PI on the reference | Ipopt alone | model: thesis OL | model: Ipopt | Ipopt for the true plant + PI | Ipopt s |"
 echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
@@ -218,3 +244,4 @@ for rig in "${rigs[@]}"; do
     *) echo "unknown rig $rig (mass, bias-spring, differential, differential-per-wire, finger, finger-per-wire, frame)" >&2; exit 2 ;;
   esac
 done
+results_end

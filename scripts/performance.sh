@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
-# docs/performance.md's table of every speed figure smactl claims: builds every Google Benchmark
-# program of bench/ in Release (build-bench/), runs each (CSV output), times `smactl demo --quick`,
-# and writes one Markdown table with the machine it was measured on between the markers
-# <!-- performance-table --> ... <!-- /performance-table --> of docs/performance.md.
+# Every speed figure smactl claims, in one table: builds every Google Benchmark program of bench/
+# in Release (build-bench/), runs each, times `smactl demo --quick`, and writes
+# docs/results/performance.md (docs/performance.md says what each benchmark measures).
 # Usage: scripts/performance.sh [--min-time 0.5] [--no-write]   (prints the table either way)
 #        BUILD=dir scripts/performance.sh   uses an existing build directory as it is (its build
 #        type goes into the table) instead of configuring and building build-bench/ in Release.
@@ -23,10 +22,15 @@ if [ -z "$build" ]; then
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DSMACTL_BENCH=ON >/dev/null
   cmake --build "$build" -j"$(nproc)" >/dev/null
 fi
-build_type=$(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$build/CMakeCache.txt")
-table=$(mktemp)
-trap 'rm -f "$table"' EXIT
+. scripts/results.sh
+[ "$write" = 1 ] || RESULTS_WRITE=0
+[ "$min_time" = 0.5 ] || results_args="--min-time $min_time"
+results_begin docs/results/performance.md "Speed of every benchmark" "$build"
 {
+  echo "Wall time per iteration (Google Benchmark's CPU column counts the main thread only)."
+  echo "A shared virtual machine without real-time guarantees gives noise of a few percent, more"
+  echo "for the runtime's lateness figures; run it on a quiet machine."
+  echo
   echo "| program | benchmark | wall time per iteration | counters |"
   echo "|---|---|---:|---|"
   for prog in "$build"/bench/smactl_bench_*; do
@@ -44,19 +48,5 @@ trap 'rm -f "$table"' EXIT
   start=$(date +%s.%N)
   "$build"/bin/smactl demo --quick -o "$build"/demo-quick >/dev/null
   echo "| smactl | demo --quick (identify, tune, 2 Ipopt schedules, 6 runs, report) | $(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", b - a}') s | |"
-  echo
-  echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'),"
-  echo "$(${CXX:-c++} --version | head -n1), build type $build_type, load average $(cut -d' ' -f1-3 /proc/loadavg) at the end,"
-  echo "$(date -u +%Y-%m-%d), commit $(git rev-parse --short HEAD 2>/dev/null || echo '?')$(git diff --quiet 2>/dev/null || echo ' (with uncommitted changes)')."
-  echo "A shared virtual machine without real-time guarantees: expect noise of a few percent, more"
-  echo "for the runtime's lateness figures."
-} > "$table"
-cat "$table"
-if [ "$write" = 1 ]; then
-  doc=docs/performance.md
-  awk -v tbl="$table" '
-    /<!-- performance-table -->/ { print; while ((getline l < tbl) > 0) print l; skip = 1; next }
-    /<!-- \/performance-table -->/ { skip = 0 }
-    !skip { print }' "$doc" > "$doc.new" && mv "$doc.new" "$doc"
-  echo "wrote the table into $doc" >&2
-fi
+}
+results_end

@@ -8,7 +8,7 @@
 #  - §5.6 (Fig. 5.19): the frame's sphere, cylinder and saddle with sinusoid and sawtooth
 #    curvature of 0.2 1/m at 5 and 10 s; open loop alone, PI, open loop + PI.
 # RMS of the true output's error over the last two periods (the thesis took the 3rd and 4th
-# cycle). Prints Markdown tables; work files go to out/tracking/. The runs use copies of the rig
+# cycle). Writes docs/results/thesis-tracking.md and prints it; work files go to out/tracking/. The runs use copies of the rig
 # files with `safety: temperature: hold` (out/tracking/rigs/), so that a PI whose corrections take
 # a wire's estimate past limits.max_temperature_C is held there instead of stopping the run (the
 # files' default): with `stop`, the differential's sinusoid at 5 s stopped at 25.7 and 27.8 s, and
@@ -59,6 +59,11 @@ tip_rms() {
 schedule() { "$smactl" schedule --rig "$rig" --trajectory "$1" -o "$2" "${@:3}" >/dev/null; }
 simulate() { "$smactl" simulate --rig "$rig" --schedule "$1" --controller "$2" -o "$3" >/dev/null; }
 
+. scripts/results.sh
+results_begin docs/results/thesis-tracking.md "The thesis's tracking experiments on the simulated rigs" "$(dirname "$(dirname "$smactl")")"
+echo "RMS error of the true output over the last two periods, the rigs with their default mismatch"
+echo "(docs/tracking.md explains it)."
+echo
 echo "### Translational rigs (Figs. 3.11, 3.16, 3.21): RMS position error, mm"
 echo
 echo "| rig | shape | period (s) | PI alone | quasi-static OL + PI | full OL + PI | PI / full |"
@@ -128,3 +133,4 @@ for shape in sphere cylinder saddle; do
     done
   done
 done
+results_end
