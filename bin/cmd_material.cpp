@@ -119,7 +119,7 @@ void add_material_commands(CLI::App& app) {
 
   auto* table = material->add_subcommand("thesis-table", "Compare a material with what the thesis reports about its wire");
   table->add_option("--material", *name, "Material file or 'niti-default'")->capture_default_str();
-  table->add_flag("--markdown", *markdown, "Print a Markdown table (docs/default-material.md)");
+  table->add_flag("--markdown", *markdown, "Print a Markdown table (docs/results/default-material.md)");
   table->add_flag("--json", *json, "Print JSON");
   table->callback([name, markdown, json] { print_thesis_table(models::resolve_material(*name), *markdown, *json); });
 

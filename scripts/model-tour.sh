@@ -12,7 +12,7 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build -j"$(nproc)"
 smactl=build/bin/smactl
 mkdir -p out
-echo "== the default material against the thesis's wire (docs/default-material.md) =="
+echo "== the default material against the thesis's wire (docs/results/default-material.md) =="
 "$smactl" material thesis-table
 for h in shape-memory-22C pseudoelastic-75C; do
   echo "== model eval: examples/histories/$h.csv -> out/$h.csv =="

@@ -1,5 +1,5 @@
 // Material files: validation rejects each kind of broken file with key, value and rule;
-// transformation terms convert; the default material reproduces what docs/default-material.md
+// transformation terms convert; the default material reproduces what docs/results/default-material.md
 // claims about the thesis's wire.
 #include <smactl/models/material.hpp>
 #include <smactl/models/thesis_wire.hpp>
@@ -155,7 +155,7 @@ TEST(DefaultMaterial, IsTheShippedFileAndValid) {
   EXPECT_EQ(resolve_material("niti-default").name, "niti-default");
 }
 
-// The thesis facts the default material is documented to reproduce (docs/default-material.md);
+// The thesis facts the default material is documented to reproduce (docs/results/default-material.md);
 // each tolerance is the one in that table. The facts it misses are listed there with numbers.
 TEST(DefaultMaterial, ReproducesTheThesisWireFactsItClaims) {
   const Material& m = default_material();
@@ -184,14 +184,14 @@ TEST(DefaultMaterial, ReproducesTheThesisWireFactsItClaims) {
 }
 
 TEST(DefaultMaterial, DocsTableIsCurrent) {
-  std::ifstream in(std::string(SMACTL_SOURCE_DIR) + "/docs/default-material.md");
-  ASSERT_TRUE(in) << "docs/default-material.md missing";
+  std::ifstream in(std::string(SMACTL_SOURCE_DIR) + "/docs/results/default-material.md");
+  ASSERT_TRUE(in) << "docs/results/default-material.md missing";
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string doc = ss.str();
   const std::string table = thesis_table_markdown(default_material());
   EXPECT_NE(doc.find(table), std::string::npos)
-      << "docs/default-material.md is stale: run scripts/make-default-material-docs.sh\n" << table;
+      << "docs/results/default-material.md is stale: run scripts/make-default-material-docs.sh\n" << table;
 }
 
 }  // namespace

@@ -88,7 +88,7 @@ TEST(FoldedMismatch, RandomPartsAreRefused) {
 
 TEST(MassRig, RestsFullyMartensiticNearThesisStrain) {
   // §3.2.2: "the wire consists entirely of martensite (m = 1) at room temperature; the strain
-  // equals 4.5 %". The default material reproduces 4.63 % (docs/default-material.md).
+  // equals 4.5 %". The default material reproduces 4.63 % (docs/results/default-material.md).
   const Rig r = model_rig("mass");
   const auto p = make_plant(r, false);
   const WireReport w = wires(*p)[0];
@@ -177,7 +177,7 @@ TEST(BiasSpringRig, StrokeMatchesTheQuasiStaticModel) {
 // Thesis §3.5 / Table 3.6: 6.3 mm (model) and 5.3 mm (measured); the issue asks for 5-7 mm.
 // KNOWN FAILURE: with the default material the Table 3.4 spring strokes 4.66 mm, because the
 // material's transformation strain between mf at 22 C and af at 75 C is smaller than the
-// thesis wire's (docs/default-material.md: the §3.3 design stroke is 4.88 mm, a listed miss).
+// thesis wire's (docs/results/default-material.md: the §3.3 design stroke is 4.88 mm, a listed miss).
 // Enable once the default material is refitted with the stroke weighted more.
 TEST(BiasSpringRig, DISABLED_StrokeWithinTheThesisRange) {
   const double stroke = steady_stroke(model_rig("bias-spring"));
@@ -520,7 +520,7 @@ TEST(Resonances, TranslationalRigsMatchTheThesis) {
   // one-sided in the direction of the motion). Thesis (from the Table 3.2 moduli): mass 61 /
   // 25 rad/s (§3.2.1), bias spring 332 / 232 rad/s (§3.3.1). Tolerance 15 % (the issue's),
   // except the mass's elastic one: the default material's martensite modulus is 23.7 GPa
-  // against Table 3.2's 16.4 GPa (docs/default-material.md), and sqrt(23.7/16.4) = 1.20
+  // against Table 3.2's 16.4 GPa (docs/results/default-material.md), and sqrt(23.7/16.4) = 1.20
   // predicts the +15.6 % found here; that difference is asserted instead, to 2 %.
   {
     const Rig r = model_rig("mass");

@@ -1,7 +1,7 @@
 // What the thesis reports about its NiTi wire (chapter 3) evaluated for any material: the
 // hanging mass of §3.2, the transformation temperatures, the pre-strain of §3.4, the moduli
 // extremes of Table 3.2 and the bias-spring design of §3.3 / §3.5. Used to choose and document
-// the default material (docs/default-material.md) and by its tests.
+// the default material (docs/design/default-material.md) and by its tests.
 #pragma once
 
 #include <smactl/models/material.hpp>
@@ -79,7 +79,7 @@ struct ThesisComparison {
 /// The thesis facts about its wire (§3.2-§3.5, Table 3.2-3.4) evaluated for `mat`.
 std::vector<ThesisComparison> compare_with_thesis(const Material& mat);
 
-/// The comparison as a Markdown table (docs/default-material.md embeds it verbatim).
+/// The comparison as a Markdown table (docs/results/default-material.md embeds it verbatim).
 std::string thesis_table_markdown(const Material& mat);
 
 /// The rigs' wire data used by compare_with_thesis.
