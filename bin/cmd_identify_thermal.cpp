@@ -1,4 +1,4 @@
-// `smactl identify thermal` and `smactl identify beam-thermal` (docs/identify-thermal.md): read
+// `smactl identify thermal` and `smactl identify beam-thermal` (docs/identification.md): read
 // transient logs, fit the lumped model 2.39 or the beam cross-section FEM, write the parameter
 // file, a measured-against-fitted CSV and plot per log, and print the summary (or --json).
 #include "commands.hpp"

@@ -1,5 +1,5 @@
 // End-to-end tests of `smactl identify thermal` and `smactl identify beam-thermal`
-// (bin/cmd_identify_thermal.cpp, docs/identify-thermal.md): the shipped synthetic transients in,
+// (bin/cmd_identify_thermal.cpp, docs/identification.md): the shipped synthetic transients in,
 // the parameter file, the --json summary, per-log fit CSV and plots out; user errors exit 1
 // naming the file and line or the flag, usage errors exit 2.
 #include "cli_helpers.hpp"

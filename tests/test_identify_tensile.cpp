@@ -77,7 +77,7 @@ std::vector<std::pair<double, double>> vertices_at(const md::Material& m, double
 }
 
 /// Checks every recovered vertex at the log temperatures: within 3 % of the true value, or
-/// within k sigma where k sigma is larger. Prints the numbers. The criterion (k = 2) is
+/// within k sigma where k sigma is larger. Prints the numbers. The k = 2 criterion is
 /// checked on the shipped 2000-sample logs in test_cli_identify.cpp; these 300-sample logs use
 /// k = 3: with 48 checked numbers, a 2-sigma bound would expect about two chance excursions.
 void expect_vertices_recovered(const id::TensileFitResult& fit, double k_sigma = 3.0) {

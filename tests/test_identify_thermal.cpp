@@ -1,6 +1,6 @@
 // Tests of identify/thermal.hpp: the transient-log readers (one test per kind of malformed log,
 // docs/formats.md "Transient logs"), the lumped fit of 2.39 and the beam fit through the
-// cross-section FEM (docs/identify-thermal.md), on synthetic transients from known parameters
+// cross-section FEM (docs/identification.md), on synthetic transients from known parameters
 // that are not the defaults.
 //
 // This file is also the generator of the shipped synthetic logs examples/logs/transient-*.csv and
@@ -35,7 +35,7 @@ namespace id = smactl::identify;
 namespace md = smactl::models;
 
 // ---------------------------------------------------------------------------------------------
-// The synthetic truth (docs/identify-thermal.md). Not the defaults: the thesis rigs use other
+// The synthetic truth (docs/identification.md). Not the defaults: the thesis rigs use other
 // tau and c, and Table 5.9 has c_p 2500, kappa 0.15, H 22.
 
 constexpr double kTrueTau = 5.2, kTrueC = 230, kTrueAmbient = 23.5;  // s, K/A^2, C
@@ -666,7 +666,7 @@ TEST(IdentifyBeamThermal, RecoversTruthFromShortCoarseLogs) {
 
 // The shipped logs (FEM at refinement 2, 0.01 s steps), thinned to 1 Hz so that the fit on the
 // coarse mesh with 0.5 s steps stays quick: the discretisation of the fit costs at most a few
-// per cent (docs/identify-thermal.md has the full-rate numbers), within the 5 %.
+// per cent (docs/identification.md), within 5 %.
 TEST(IdentifyBeamThermal, RecoversTruthFromShippedLogsThinned) {
   const md::Rig rig = md::resolve_rig("beam");
   std::vector<id::BeamTransientLog> logs;

@@ -14,7 +14,7 @@ namespace {
 
 namespace md = smactl::models;
 
-/// A built-in rig without mismatch, noise, DA steps or a current limit (the issue's "without
+/// A built-in rig without mismatch, noise, DA steps or a current limit ("without
 /// mismatch, noise or limits").
 md::Rig unlimited(const std::string& name) {
   md::Rig r = md::resolve_rig(name);

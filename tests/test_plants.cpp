@@ -174,7 +174,7 @@ TEST(BiasSpringRig, StrokeMatchesTheQuasiStaticModel) {
   EXPECT_NEAR(wires(*make_plant(r, false))[0].m, 1.0, 1e-12);
 }
 
-// Thesis §3.5 / Table 3.6: 6.3 mm (model) and 5.3 mm (measured); the issue asks for 5-7 mm.
+// Thesis §3.5 / Table 3.6: 6.3 mm (model) and 5.3 mm (measured); the test asks for 5-7 mm.
 // KNOWN FAILURE: with the default material the Table 3.4 spring strokes 4.66 mm, because the
 // material's transformation strain between mf at 22 C and af at 75 C is smaller than the
 // thesis wire's (docs/results/default-material.md: the §3.3 design stroke is 4.88 mm, a listed miss).
@@ -518,7 +518,7 @@ TEST(Resonances, TranslationalRigsMatchTheThesis) {
   // Linearised frequencies extracted from the plants: elastic at rest (both directions
   // elastic), transformation while heating moves the wire along its MA side (stiffness
   // one-sided in the direction of the motion). Thesis (from the Table 3.2 moduli): mass 61 /
-  // 25 rad/s (§3.2.1), bias spring 332 / 232 rad/s (§3.3.1). Tolerance 15 % (the issue's),
+  // 25 rad/s (§3.2.1), bias spring 332 / 232 rad/s (§3.3.1). Tolerance 15 %,
   // except the mass's elastic one: the default material's martensite modulus is 23.7 GPa
   // against Table 3.2's 16.4 GPa (docs/results/default-material.md), and sqrt(23.7/16.4) = 1.20
   // predicts the +15.6 % found here; that difference is asserted instead, to 2 %.
