@@ -26,7 +26,7 @@
 #     nominal model) on rig copies whose only mismatch is tau and c scaled by 0.9 ... 1.1; thesis
 #     OL + PI and Ipopt + PI on the plan and on the reference.
 # IPOPT_FLAGS (environment): more flags for every `smactl schedule --method ipopt`, e.g.
-#   IPOPT_FLAGS="--one-step-iterations 6" (docs/ipopt.md, the one-step model).
+#   IPOPT_FLAGS="--one-step-iterations 6" (docs/design/branch-fixing.md, the one-step model).
 # Run over the default rigs and without IPOPT_FLAGS, each mode writes its file in docs/results/
 # (ipopt-tracking.md, ipopt-tracking-seeds.md, ipopt-tracking-sensitivity.md) and prints it;
 # with a list of rigs or IPOPT_FLAGS it only prints (a study, not the table).

@@ -108,7 +108,7 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   EXPECT_EQ(j["ipopt"]["one_step_outer_iterations"].get<int>(), 0);  // opt-in
   EXPECT_FALSE(j["ipopt"]["started_from_closed_loop"].get<bool>());   // opt-in
   EXPECT_EQ(j["ipopt"]["closed_loop_start_rms"].get<double>(), 0.0);
-  EXPECT_EQ(j["ipopt"]["linear_solver"], "ldl");  // the wire rigs' (docs/ipopt.md, Speed)
+  EXPECT_EQ(j["ipopt"]["linear_solver"], "ldl");  // the wire rigs' (docs/design/kkt-ldl.md)
   // the NLP's own prediction: numbers where a solve's schedule is written, null where not
   const auto& nlp_rms = j["ipopt"]["nlp_model_rms"];
   const auto& nlp_max = j["ipopt"]["nlp_model_max_abs"];

@@ -155,7 +155,7 @@ struct LdlFailures {
 };
 
 TEST(IpoptSchedule, TheLdlSolverGivesMumpsResultsAndAFailedSolveIsSolvedAgainWithMumps) {
-  // docs/ipopt.md, Speed: the wire rigs' default linear solver is kkt_ldl.cpp's LDL^T
+  // docs/design/kkt-ldl.md: the wire rigs' default linear solver is kkt_ldl.cpp's LDL^T
   const md::Rig r = model("mass");
   const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
   IpoptOptions o;
@@ -261,7 +261,7 @@ TEST(IpoptSchedule, PerWireAmplifiersMayHeatBothWiresAndTrackBetterThanOne) {
 }
 
 TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
-  // docs/ipopt.md, the one-step model (opt-in): on a block wave the frozen-branch outer loop stops
+  // docs/design/branch-fixing.md, the one-step model (opt-in): on a block wave the frozen-branch outer loop stops
   // on its rejections (a sample frozen on a transformation line moves back along it when cooled);
   // the one-step model sees the wire leave the line. Bias spring, 1.5 mm block of 5 s.
   const md::Rig r = model("bias-spring");
@@ -294,7 +294,7 @@ TEST(IpoptSchedule, TheOneStepModelMovesABlockWaveTheFrozenBranchesAreStuckOn) {
 }
 
 TEST(IpoptSchedule, AClosedLoopStartLetsTheFrozenBranchesFollowABlockWave) {
-  // docs/ipopt.md, the closed-loop start (opt-in): the currents the runtime applies playing the
+  // docs/ipopt.md, studies and opt-in options: the currents the runtime applies playing the
   // thesis open loop with the PI on the model rig, replayed, track a block wave far better than
   // the open loop, and the outer loop goes on from there. Differential pair, 1.5 mm block of 5 s.
   const md::Rig r = model("differential");
@@ -374,7 +374,7 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
   // solve is forced (the thesis open loop is already within 0.23 um, a sixth of the LVDT's 6 um,
   // where the schedule is written as it is). The NLP's own prediction reaches solver tolerance;
   // the exact simulation stays nanometres off, most of it the plant's own integration step
-  // (docs/ipopt.md, "the followable trajectory"). Without the reference's motion load the
+  // (docs/ipopt.md, output model). Without the reference's motion load the
   // quasi-static NLP cannot improve on the open loop, which lags by the mass's damping, c v / k.
   md::Rig r = model("mass");
   const double dt = 1.0 / r.sample_rate_Hz;
@@ -409,7 +409,7 @@ TEST(IpoptSchedule, FollowsAFollowableTrajectory) {
 TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinAMicrometre) {
   // a slow sinusoid the model can follow, reversing on the MA line (the loop crossed by cooling),
   // the solve forced, the default outer budget: well within the LVDT's resolution (6 um), once
-  // polished without the proximal term (docs/ipopt.md, "the followable trajectory"); what is left
+  // polished without the proximal term (docs/ipopt.md, output model); what is left
   // is the mass ringing where the wire enters the AM line and softens, which the quasi-static
   // output does not model
   md::Rig r = model("mass");
@@ -595,7 +595,7 @@ TEST(IpoptSchedule, IpoptsOwnDerivativeCheckerFindsNoErrors) {
 
 TEST(IpoptSchedule, AWarmStartThatBreaksTheSustainedLimitIsScaledToItAsAWhole) {
   // the thesis open loop does not know the sustained-current limit: the warm start is the open
-  // loop scaled by one factor so that its filter peaks at the limit (docs/ipopt.md, warm start)
+  // loop scaled by one factor so that its filter peaks at the limit (docs/design/branch-fixing.md, warm start)
   const md::Rig r = model("mass");
   const DesiredMotion m = sine(r, 6e-3, 1.5e-3, 10, 20);
   const double dt = 1.0 / r.sample_rate_Hz, window_s = 5.0;
@@ -644,7 +644,7 @@ TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
               res.ipopt_status.c_str());
   expect_limits(r, res, 0.3, 5.0);
   EXPECT_GT(res.active_sustained, 0);
-  EXPECT_EQ(res.linear_solver, "mumps");  // the beams' NLPs keep MUMPS (docs/ipopt.md, Speed)
+  EXPECT_EQ(res.linear_solver, "mumps");  // the beams' NLPs keep MUMPS (docs/design/kkt-ldl.md)
   for (const auto& ch : res.schedule.current_A) {
     // one signed channel: the sign picks the top or the bottom wires, never both
     EXPECT_EQ(ch.size(), res.schedule.rows());

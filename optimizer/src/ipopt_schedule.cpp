@@ -46,7 +46,7 @@ bool is_beam(const md::Rig& r) { return r.type == md::RigType::beam || r.type ==
 /// transformation side (2.20-2.21), or nothing for a slack wire.
 struct BranchSpec {
   /// one_step: the return map of one sample from the previous sample's martensite fraction
-  /// `fixed` (docs/ipopt.md, "the one-step model"), the ends of the loop smoothed over `smoothing`;
+  /// `fixed` (docs/design/branch-fixing.md, the one-step model), the ends of the loop smoothed over `smoothing`;
   /// slack: a free wire at zero stress, elastic at its m `fixed` once stretched again
   enum Kind { elastic, transformation, slack, one_step } kind = elastic;
   double fixed = 0;
@@ -154,7 +154,7 @@ BranchForce force_on_branch(const md::CoefficientsAt<double>& at, const md::Wire
 
 /// Newton on R(x) = 0 from x to machine precision, steps clamped to +-cap, while `usable(dR/dx)`
 /// holds. The objective must be smooth to rounding, or Ipopt's line search stalls on the noise of a
-/// loosely converged equilibrium (docs/ipopt.md, Speed). At the rounding floor the residual stops
+/// loosely converged equilibrium. At the rounding floor the residual stops
 /// falling: the loop ends there (without this exit two thirds of the solves ran all 60 iterations,
 /// dithering by ulps). `floor` (SI) keeps the relative steps meaningful near x = 0.
 /// `backtrack`: a step that raises |R| is halved until it does not (the one-step model's kinks
@@ -203,7 +203,7 @@ class WireOutput final : public OutputModel {
   std::vector<std::vector<BranchSpec>> branch;  ///< [wire][k]
   std::vector<double> t, x_other, x_guess;      ///< x_other: the other dof (finger)
   /// models::motion_load along the reference at each sample (this dof; empty: none): the damping
-  /// and inertia of following it, a constant of the NLP (docs/ipopt.md, "the followable trajectory")
+  /// and inertia of following it, a constant of the NLP (docs/ipopt.md, output model)
   std::vector<double> path_load;
 
   std::array<double, 2> full_x(int k, double x) const {
@@ -735,7 +735,7 @@ struct ModelRun {
 /// where that name does not resolve to it (a build without the soname, or another library's
 /// `pardiso` first in the lookup); the caller then keeps MUMPS. (A foreign libpardiso.so found
 /// first on LD_LIBRARY_PATH would be loaded as the dependency itself, and the process would stop
-/// at the first call of smactl_kkt_ldl_marker: docs/ipopt.md, Speed.)
+/// at the first call of smactl_kkt_ldl_marker: docs/design/kkt-ldl.md.)
 bool kkt_ldl_is_what_ipopt_loads(std::string& why) {
   static std::once_flag once;
   static bool ours = false;
@@ -1256,7 +1256,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   }
   if (std::getenv("SMACTL_IPOPT_LBFGS")) app->Options()->SetStringValue("hessian_approximation", "limited-memory");
   // The linear solver: on the free wires' banded KKT systems kkt_ldl.cpp's LDL^T (through Ipopt's
-  // Pardiso interface), about twice as fast as MUMPS with the same iterates (docs/ipopt.md, Speed).
+  // Pardiso interface), about twice as fast as MUMPS with the same iterates (docs/design/kkt-ldl.md).
   // The beam's modal NLPs keep MUMPS: their mode states have no diagonal (no bound, no Hessian),
   // which the LDL^T's order cannot tell from multipliers, so it meets zero pivots and 10 times the
   // fill (IpoptSchedule.BeamKeepsEveryLimitIncludingTheSustainedCurrent: 13 perturbed retries,
@@ -1297,7 +1297,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
   app->Options()->SetIntegerValue("mumps_pivot_order", 0);
   // Free wires: their solves are exact to rounding (MUMPS's, and the LDL^T's: the same iterates),
   // so refine only when the residual asks for it (Ipopt's default is one refinement step, a second
-  // solve, per system: about 7 % of the mass bench with MUMPS, docs/ipopt.md, Speed). The beam's modal NLPs keep the default: without it the infeasible
+  // solve, per system: about 7 % of the mass bench with MUMPS). The beam's modal NLPs keep the default: without it the infeasible
   // request of IpoptSchedule.BeamReportsAnInfeasibleRequest ran into the iteration limit instead of
   // being found locally infeasible.
   if (!beam) app->Options()->SetIntegerValue("min_refinement_steps", 0);

@@ -3,7 +3,7 @@
 // Why: Debian's Ipopt 3.11.9 has MUMPS only, and its one plug-in point for another linear solver
 // is the loader that takes "Pardiso" from a shared library at run time (PardisoLoader.h). On the
 // wire rigs' banded KKT systems MUMPS's per-call overhead was half of the solve time
-// (docs/ipopt.md, Speed). This library defines the two entry points the loader looks up,
+// (docs/design/kkt-ldl.md). This library defines the two entry points the loader looks up,
 // pardisoinit and pardiso, with their old (Pardiso 3, MKL) argument lists, on SuiteSparse's AMD
 // ordering and LDL factorisation. ipopt_schedule.cpp hands it to the loader and selects it.
 //

@@ -57,7 +57,7 @@ struct IpoptOptions {
   bool one_step_from_start = false;
   int max_ipopt_iterations = 80;
   /// Ipopt's tol; the inner solves also stop at an "acceptable" point whose objective changes by
-  /// less than acceptable_objective_change (relative) over 3 iterations (docs/ipopt.md, Speed)
+  /// less than acceptable_objective_change (relative) over 3 iterations
   double tolerance = 1e-6;
   double acceptable_objective_change = 1e-4;
   /// current limit of every channel (A); NaN: the rig's limits.max_current_A. It replaces the
@@ -113,8 +113,7 @@ struct IpoptResult {
   /// over outputs like predicted_rms; NaN where no solve was accepted or the warm start is
   /// written. What separates it from predicted_rms is what the NLP leaves out: the branch
   /// switches within a solve, the motion made instead of the reference's (wire rigs: its
-  /// damping and inertia), the plant's own integration step (docs/ipopt.md, "the followable
-  /// trajectory").
+  /// damping and inertia), the plant's own integration step (docs/ipopt.md, output model).
   double nlp_model_rms = std::numeric_limits<double>::quiet_NaN();
   double nlp_model_max_abs = std::numeric_limits<double>::quiet_NaN();
   int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0,

@@ -1,6 +1,6 @@
 #pragma once
 // The sparse LDL^T solver Ipopt uses on the wire rigs' KKT systems (optimizer/src/kkt_ldl.cpp,
-// docs/ipopt.md, Speed), behind Ipopt 3.11's Pardiso interface: the library libpardiso.so that
+// docs/design/kkt-ldl.md), behind Ipopt 3.11's Pardiso interface: the library libpardiso.so that
 // Ipopt's loader opens. ipopt_schedule selects it; these declarations are for its tests.
 extern "C" {
 /// Pardiso's pardisoinit, old argument list: clears the 64 handle pointers `pt` and `iparm`.
