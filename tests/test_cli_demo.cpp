@@ -1,4 +1,4 @@
-// End-to-end tests of `smactl demo` and `smactl report` (issue: the whole chain in one command).
+// End-to-end tests of `smactl demo` and `smactl report` (the whole chain in one command).
 #include "cli_helpers.hpp"
 
 #include <nlohmann/json.hpp>

@@ -54,7 +54,7 @@ double worst_prediction_error(const InverseResult& r, std::size_t o = 0) {
 }
 
 TEST(InverseModel, OpenLoopAloneTracksASlowSinusoidToSensorResolution) {
-  // Issue: on the simulated rig without mismatch, noise or limits, open loop alone tracks a
+  // On the simulated rig without mismatch, noise or limits, open loop alone tracks a
   // slow sinusoid to within sensor resolution. "Slow": the loop crossing at the lower reversal
   // needs the wire to cool by the loop's width at the passive rate (tau = 4 s, §3.2.2), so the
   // trajectory must barely move in those seconds: period 400 s.

@@ -94,7 +94,7 @@ struct ThesisWireData {
   static constexpr double spring_N_per_m = 3800;        // §3.3, theoretical design
   static constexpr double spring_pretension_m = 9.6e-3; // §3.3
   static constexpr double stroke_m = 6.3e-3;            // §3.5, Table 3.6
-  static constexpr double prestrain = 0.022;            // §3.4 / issue: 2.2 % at zero stress
+  static constexpr double prestrain = 0.022;            // §3.4: 2.2 % at zero stress
 };
 
 }  // namespace smactl::models
