@@ -21,4 +21,16 @@ echo
 echo '```'
 "$smactl" material show
 echo '```'
+echo
+echo "## The same fit with E_A >= E_M"
+echo
+echo "examples/materials/niti-austenite-stiffer.yaml, made by"
+echo "\`smactl material fit-thesis --austenite-stiffer\` (E_M kept at most E_A, as in real NiTi);"
+echo "niti-default has E_A < E_M. The fit's first lines:"
+echo
+echo '```'
+grep '^#' examples/materials/niti-austenite-stiffer.yaml
+echo '```'
+echo
+"$smactl" material thesis-table --markdown --material examples/materials/niti-austenite-stiffer.yaml
 results_end
