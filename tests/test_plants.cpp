@@ -514,6 +514,32 @@ TEST(MotionLoad, IsTheDampingAndInertiaOfThePath) {
   EXPECT_THROW(motion_load(*make_plant(model_rig("beam"), false), 0, {0, 0}, {0, 0}, {0, 0}), std::invalid_argument);
 }
 
+TEST(MotionLoad, FingerDampingIsTwiceTheDampingRatioTimesTheCriticalDamping) {
+  // §4.2: each joint's viscous damping comes from its measured damping ratio at the rest state,
+  // b_i = 2 zeta_i sqrt(K_i M_ii) with K_i the joint's elastic stiffness (both directions
+  // averaged) and M_ii its inertia. A joint moving alone at the rest position feels only that
+  // damping (4.5: the Coriolis terms need the other joint's velocity, or give joint 2 a torque
+  // quadratic in v1), so motion_load = -b_i v_i there.
+  const Rig r = model_rig("finger");
+  const auto f = make_plant(r, false);
+  const std::array<double, 2> q = positions(*f);
+  const double v = 1e-3;  // rad/s
+  for (int j = 0; j < 2; ++j) {
+    const double K = 0.5 * (restoring_stiffness(*f, j, 1.0, 1e-5) + restoring_stiffness(*f, j, -1.0, 1e-5));
+    const double M = generalized_inertia(*f, j);
+    ASSERT_GT(K, 0.0);
+    const double b = 2.0 * r.finger->damping_ratio[j] * std::sqrt(K * M);
+    std::array<double, 2> vel{0, 0};
+    vel[j] = v;
+    const std::array<double, 2> load = motion_load(*f, 0, q, vel, {0, 0});
+    std::printf("[ damping ] joint %d: zeta %.3g, K %.6g N m/rad, M %.6g kg m^2, b %.6g N m s/rad\n", j + 1,
+                r.finger->damping_ratio[j], K, M, b);
+    EXPECT_NEAR(load[j], -b * v, 1e-9 * b * v) << "joint " << j + 1;
+    // the damping ratio it implies: b / (2 sqrt(K M))
+    EXPECT_NEAR(-load[j] / v / (2.0 * std::sqrt(K * M)), r.finger->damping_ratio[j], 1e-9) << "joint " << j + 1;
+  }
+}
+
 TEST(Resonances, TranslationalRigsMatchTheThesis) {
   // Linearised frequencies extracted from the plants: elastic at rest (both directions
   // elastic), transformation while heating moves the wire along its MA side (stiffness
