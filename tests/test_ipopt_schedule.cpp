@@ -59,6 +59,51 @@ void expect_within_rig_limits(const md::Rig& r, const IpoptResult& res) {
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
 }
 
+/// The NLP's own solution of the last solve (not only the schedule finally written, which the
+/// exact simulation and the clamps may have corrected) within every limit the schedule keeps
+/// (res.limits): its currents, its predicted temperatures and heating rates, its sustained-current
+/// filter, and every constraint row within its bounds (Ipopt's constr_viol_tol is 1e-9).
+void expect_nlp_within_limits(const IpoptResult& res) {
+  ASSERT_FALSE(res.last_solve.empty()) << "no NLP was solved";
+  const md::Limits& L = res.limits;
+  const double u_max = L.max_current_A * L.max_current_A;
+  double u_hi = -1, u_lo = 1, th_hi = -1e300, rate_hi = -1e300, sus_hi = 0, row_violation = 0;
+  int rate_at = -1, row_at = -1;
+  for (const IpoptNlpSolution& s : res.last_solve) {
+    ASSERT_FALSE(s.theta_C.empty()) << "output " << s.output << ": no solution returned";
+    for (std::size_t w = 0; w < s.u_A2.size(); ++w) {
+      for (double u : s.u_A2[w]) u_hi = std::max(u_hi, u), u_lo = std::min(u_lo, u);
+      for (double th : s.theta_C[w]) th_hi = std::max(th_hi, th);
+      for (std::size_t k = 0; k < s.heating_rate_K_per_s[w].size(); ++k) {
+        if (s.heating_rate_K_per_s[w][k] > rate_hi) rate_hi = s.heating_rate_K_per_s[w][k], rate_at = static_cast<int>(k);
+        // the predicted rate is the NLP's temperatures' own difference
+        ASSERT_NEAR(s.heating_rate_K_per_s[w][k], (s.theta_C[w][k + 1] - s.theta_C[w][k]) / s.dt_s, 1e-9);
+      }
+    }
+    for (double sa : s.sustained_A2) sus_hi = std::max(sus_hi, sa);
+    ASSERT_EQ(s.constraint.size(), s.constraint_lower.size());
+    ASSERT_EQ(s.constraint.size(), s.constraint_upper.size());
+    for (std::size_t i = 0; i < s.constraint.size(); ++i) {
+      const double v = std::max(s.constraint_lower[i] - s.constraint[i], s.constraint[i] - s.constraint_upper[i]);
+      if (v > row_violation) row_violation = v, row_at = static_cast<int>(i);
+    }
+  }
+  std::printf("[ ipopt ] the NLP's own solution (%s): u in [%.3g, %.6g] A^2 (limit %.6g), max theta %.6g C "
+              "(limit %.6g), max heating rate %.6g K/s (limit %.6g, sample %d), max sustained %.6g A^2, "
+              "worst constraint row violation %.3g (row %d)\n",
+              res.last_solve_accepted ? "accepted" : "rejected", u_lo, u_hi, u_max, th_hi, L.max_temperature_C,
+              rate_hi, L.max_heating_rate_K_per_s, rate_at, sus_hi, row_violation, row_at);
+  EXPECT_GE(u_lo, -1e-9) << "the NLP's squared current below zero";
+  EXPECT_LE(u_hi, u_max * (1 + 1e-9)) << "the NLP's current above I_max";
+  EXPECT_LE(th_hi, L.max_temperature_C + 1e-6) << "the NLP's predicted temperature above the limit";
+  EXPECT_LE(rate_hi, L.max_heating_rate_K_per_s * (1 + 1e-6)) << "the NLP's predicted heating rate above the limit at sample " << rate_at;
+  if (std::isfinite(L.max_sustained_current_A)) {
+    EXPECT_LE(sus_hi, L.max_sustained_current_A * L.max_sustained_current_A * (1 + 1e-6))
+        << "the NLP's sustained-current filter above the limit";
+  }
+  EXPECT_LE(row_violation, 1e-6) << "an NLP constraint row outside its bounds (row " << row_at << ")";
+}
+
 /// ipopt_schedule refuses the options with an invalid_argument whose message contains `message`.
 void expect_refused(const md::Rig& r, const DesiredMotion& m, const IpoptOptions& o, const std::string& message) {
   try {
@@ -120,6 +165,7 @@ TEST(IpoptSchedule, RespectsEveryLimitAndBeatsTheThesisOpenLoopOnTheModel) {
   }
   EXPECT_LE(res.max_temperature_C, r.limits.max_temperature_C + 1e-6);
   EXPECT_LE(res.max_heating_rate_K_per_s, r.limits.max_heating_rate_K_per_s * (1 + 1e-6));
+  expect_nlp_within_limits(res);
 }
 
 /// Sets SMACTL_IPOPT_LINEAR_SOLVER (or with nullptr unsets it) for its scope and restores what
@@ -340,6 +386,10 @@ TEST(IpoptSchedule, TighterLimitsAreRespected) {
   EXPECT_TRUE(res.feasible);
   EXPECT_LE(res.max_temperature_C, 50.0 + 1e-4);
   EXPECT_LE(res.max_heating_rate_K_per_s, 10.0 * (1 + 1e-4));
+  // and the NLP itself plans within them: its predicted temperatures and heating rates
+  EXPECT_EQ(res.limits.max_heating_rate_K_per_s, 10.0);
+  EXPECT_EQ(res.limits.max_temperature_C, 50.0);
+  expect_nlp_within_limits(res);
 }
 
 TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult) {
@@ -359,6 +409,7 @@ TEST(IpoptSchedule, ATighterCurrentLimitHoldsForTheWarmStartTheSolveAndTheResult
   EXPECT_EQ(res.schedule.metadata.at("max_current_A"), "0.4");
   EXPECT_LE(peak_current_A(res.schedule.current_A), 0.4 * (1 + 1e-12));
   EXPECT_GT(res.active_current_max, 0);  // it binds, and is counted against 0.4 A, not the rig's 1 A
+  expect_nlp_within_limits(res);  // the NLP's own currents too, against 0.4 A
   // the warm start alone (written with no outer iteration): the thesis open loop clamped to 0.4 A
   IpoptOptions warm_only = o;
   warm_only.max_outer_iterations = 0;
@@ -644,6 +695,7 @@ TEST(IpoptSchedule, BeamKeepsEveryLimitIncludingTheSustainedCurrent) {
               res.ipopt_status.c_str());
   expect_limits(r, res, 0.3, 5.0);
   EXPECT_GT(res.active_sustained, 0);
+  expect_nlp_within_limits(res);
   EXPECT_EQ(res.linear_solver, "mumps");  // the beams' NLPs keep MUMPS (docs/ipopt.md, Speed)
   for (const auto& ch : res.schedule.current_A) {
     // one signed channel: the sign picks the top or the bottom wires, never both

@@ -370,6 +370,7 @@ class ChannelNlp : public Ipopt::TNLP {
   /// the NLP's own output (SI) at its solution: the frozen-branch quasi-static model
   std::vector<double> model_output;
   WarmStart solution;
+  IpoptNlpSolution returned;  ///< the point Ipopt returned, for IpoptResult::last_solve
   std::string status = "not solved";
   int iterations = 0;
 
@@ -685,7 +686,7 @@ class ChannelNlp : public Ipopt::TNLP {
   }
 
   void finalize_solution(Ipopt::SolverReturn st, Index n, const Number* x, const Number* z_L,
-                         const Number* z_U, Index m, const Number*, const Number* lambda, Number,
+                         const Number* z_U, Index m, const Number* g, const Number* lambda, Number,
                          const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     static const char* names[] = {"Success", "Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded",
                                   "Stop_At_Tiny_Step", "Stop_At_Acceptable_Point", "Local_Infeasibility",
@@ -703,6 +704,26 @@ class ChannelNlp : public Ipopt::TNLP {
       // that the filter stays within its bound there too
       u_solution[w][p_.N - 1] = p_.sustained() ? 0.0 : u_solution[w][p_.N - 2];
     }
+    returned.dt_s = p_.dt;
+    returned.u_A2.assign(p_.W, std::vector<double>(p_.N - 1, 0.0));
+    returned.theta_C.assign(p_.W, std::vector<double>(p_.N, 0.0));
+    returned.heating_rate_K_per_s.assign(p_.W, std::vector<double>(p_.N - 1, 0.0));
+    for (int w = 0; w < p_.W; ++w) {
+      for (int k = 0; k < p_.N - 1; ++k) returned.u_A2[w][k] = x[u_index(w, k)];
+      for (int k = 0; k < p_.N; ++k) returned.theta_C[w][k] = theta(x, w, k);
+      for (int k = 0; k < p_.N - 1; ++k) {
+        returned.heating_rate_K_per_s[w][k] = (returned.theta_C[w][k + 1] - returned.theta_C[w][k]) / p_.dt;
+      }
+    }
+    returned.sustained_A2.clear();
+    if (p_.sustained()) {
+      for (int k = 0; k < p_.N; ++k) returned.sustained_A2.push_back(x[s_index(k)]);
+    }
+    returned.constraint.assign(g, g + m);
+    std::vector<Number> xl(n), xu(n);
+    returned.constraint_lower.assign(m, 0.0);
+    returned.constraint_upper.assign(m, 0.0);
+    get_bounds_info(n, xl.data(), xu.data(), m, returned.constraint_lower.data(), returned.constraint_upper.data());
     if (st == Ipopt::SUCCESS || st == Ipopt::STOP_AT_ACCEPTABLE_POINT) {
       solution.x.assign(x, x + n);
       solution.z_L.assign(z_L, z_L + n);
@@ -1434,6 +1455,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
     std::vector<std::vector<double>> next = current;
     double next_model_rms = 0, next_model_max = 0;  // the NLPs' own predictions, like score()
     bool solved_all = true;
+    std::vector<IpoptNlpSolution> this_solve;
     for (std::size_t gi = 0; gi < groups.size(); ++gi) {
       const OutputGroup& group = groups[gi];
       const int out = group.output;
@@ -1591,6 +1613,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       res.ipopt_status = nlp->status;
       res.ipopt_iterations += nlp->iterations;
       if (!nlp->solution.x.empty()) warm_start[gi] = nlp->solution;
+      this_solve.push_back(nlp->returned);
+      this_solve.back().output = out;
       if (nlp->u_solution.empty()) {
         solved_all = false;
         continue;
@@ -1607,6 +1631,8 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
         }
       }
     }
+    res.last_solve = std::move(this_solve);
+    res.last_solve_accepted = false;
     if (!solved_all) break;
     current = next;
     run = run_model(rig, current);
@@ -1658,6 +1684,7 @@ IpoptResult ipopt_schedule(const md::Rig& rig_file, const DesiredMotion& motion,
       last_rejected_model_rms = kNaN;
       res.nlp_model_rms = next_model_rms;
       res.nlp_model_max_abs = next_model_max;
+      res.last_solve_accepted = true;
       const bool was_polish = polish;
       polish = !beam && !one_step && next_model_rms < resolution_file / 6.0;
       if (!was_polish) rho *= kShrink;

@@ -91,6 +91,22 @@ struct IpoptOptions {
   std::function<void(const IpoptProgress&)> progress;
 };
 
+/// One NLP (one output's channels) at the point Ipopt returned, before anything is clamped to
+/// the limits or to the allowed wire: what the NLP itself predicts. Tests check it against every
+/// limit (IpoptResult::limits); nothing in the schedule is taken from here.
+struct IpoptNlpSolution {
+  int output = 0;
+  double dt_s = 0;
+  std::vector<std::vector<double>> u_A2;     ///< [wire][k], k < N - 1: the decision variables
+  std::vector<std::vector<double>> theta_C;  ///< [wire][k]: its predicted wire temperatures
+  /// [wire][k], k < N - 1: its predicted heating rates (theta_k+1 - theta_k) / dt
+  std::vector<std::vector<double>> heating_rate_K_per_s;
+  std::vector<double> sustained_A2;          ///< the sustained-current filter's s_k (empty: no limit)
+  /// every constraint row g(x) with its bounds (thermal recursion, temperature outputs, heating
+  /// rate, sustained filter; the row layout is the NLP's)
+  std::vector<double> constraint, constraint_lower, constraint_upper;
+};
+
 struct IpoptResult {
   trajectories::Schedule schedule;  ///< the best schedule found (by the exact model simulation)
   double preparation_s = 0;
@@ -117,6 +133,10 @@ struct IpoptResult {
   /// trajectory").
   double nlp_model_rms = std::numeric_limits<double>::quiet_NaN();
   double nlp_model_max_abs = std::numeric_limits<double>::quiet_NaN();
+  /// The NLPs of the last solve, one per output, whether its schedule was accepted or not
+  /// (last_solve_accepted); empty where no NLP was solved.
+  std::vector<IpoptNlpSolution> last_solve;
+  bool last_solve_accepted = false;
   int active_current_max = 0, active_current_zero = 0, active_temperature = 0, active_rate = 0,
       active_sustained = 0;
   /// the limits the schedule keeps (the rig's, or the options'); without a sustained-current
