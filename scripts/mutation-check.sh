@@ -47,7 +47,7 @@ build=${build:-$(dirname "$root")/mutation/build}
 # tree and come last.
 read -r -d '' MUTATIONS <<'EOF' || true
 M9 | runtime/src/loop.cpp | u = pi_[c].update(pi_ref, y_good_[out], u_ol_[c], lo, hi); | u = pi_[c].update(pi_ref, y_good_[out], u_ol_[c], lo, std::min(rate_room_A2(2 * c), sus_room)); | smactl_runtime_tests | PiAntiWindup.*:PiCurrentLimit.*:RuntimeLoop.* | loop: I_max^2 removed from the sample's upper limit on the PI path
-M8 | runtime/include/smactl/runtime/pi.hpp | const bool winding = (high && s * e > 0) || (low && s * e < 0); | const bool winding = high && s * e > 0; | smactl_runtime_tests | PiAntiWindup.*:PiCurrentLimit.*:RuntimeLoop.* | PI anti-windup only at the upper limit
+M8 | runtime/include/smactl/runtime/pi.hpp | const bool winding = (high && s * e > 0) || (low && s * e < 0); | const bool winding = high && s * e > 0; (void)low; | smactl_runtime_tests | PiAntiWindup.*:PiCurrentLimit.*:RuntimeLoop.* | PI anti-windup only at the upper limit
 M10 | runtime/src/loop.cpp | if (daq.state() == DaqState::active) daq.stop(); | /* the final daq.stop() removed */ | smactl_runtime_tests | RuntimeLoop.*:RuntimeDaq.*:RuntimeSim*.*:*Fault*.* | loop: the final daq.stop() removed
 M6 | models/src/plant.cpp | damping_[j] = 2.0 * fp.damping_ratio[j] * std::sqrt | damping_[j] = fp.damping_ratio[j] * std::sqrt | smactl_tests | MotionLoad.*:FingerRig.*:FingerDynamics.* | finger damping 2 zeta sqrt(KM) -> zeta sqrt(KM)
 M11 | optimizer/src/ipopt_schedule.cpp | gu[rate_row(w, k)] = p_.rate_max * p_.dt - (shift(k + 1) - shift(k)); | gu[rate_row(w, k)] = kInf; | smactl_tests | IpoptSchedule.RespectsEveryLimit*:IpoptSchedule.TighterLimits*:IpoptSchedule.ATighterCurrentLimit*:IpoptSchedule.FrameKeepsEveryLimit | Ipopt NLP: heating-rate bound removed
@@ -65,10 +65,28 @@ field() { awk -F' [|] ' -v n="$2" '{print $n}' <<<"$1"; }
 now() { date +%s; }
 t_start=$(now)
 
-# ---- the copy of the tree: the repository's tracked files as they are in the working tree
+# ---- the copy of the tree: the repository's tracked files as they are in the working tree. Only
+# files whose content differs are written (with a new mtime, so that make rebuilds them): a
+# rerun, or a run after an interrupted one, rebuilds only what changed.
 mkdir -p "$tree" "$build"
-git ls-files -z | tar --null -T - -cf - | tar -xf - -C "$tree"
-restore() { cp -p "$root/$1" "$tree/$1"; }
+sync_tree() {
+  git ls-files -z | python3 -c '
+import os, shutil, sys
+src, dst = sys.argv[1], sys.argv[2]
+for rel in sys.stdin.buffer.read().decode().split("\0"):
+    if not rel or not os.path.isfile(os.path.join(src, rel)):
+        continue
+    a, b = os.path.join(src, rel), os.path.join(dst, rel)
+    if os.path.isfile(b) and open(a, "rb").read() == open(b, "rb").read():
+        continue
+    os.makedirs(os.path.dirname(b), exist_ok=True)
+    shutil.copyfile(a, b)
+    shutil.copymode(a, b)
+' "$root" "$tree"
+}
+sync_tree
+# after a mutation: the original back with a new mtime (an old one would leave the mutant's objects)
+restore() { cp "$root/$1" "$tree/$1"; }
 
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
   cmake -S "$tree" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
