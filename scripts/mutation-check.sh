@@ -16,7 +16,10 @@
 #             incremental; with ccache a build dir next to the repository's own build reuses
 #             its cache when the relative layout matches)
 # --deadline  skip the mutations not started by this time (seconds since the epoch)
-# --no-write  print only, do not write docs/results/mutation-check.md
+# --report-from LOG  build and run nothing: write docs/results/mutation-check.md from the console
+#             output LOG of an interrupted run (the mutations it did not finish marked so)
+# --no-write  print only, do not write docs/results/mutation-check.md (with --only, the rows of
+#             those mutations are replaced in the existing file)
 #
 # Each mutation replaces one exact line fragment in one file; the script stops with an error when
 # the fragment is not found exactly once (the code moved: update the table). The copy is restored
@@ -25,7 +28,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
-only="" full=0 jobs=2 tree="" build="" deadline=0 write=1
+only="" full=0 jobs=2 tree="" build="" deadline=0 write=1 report_from=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --only) only="$2"; shift 2 ;;
@@ -35,6 +38,7 @@ while [[ $# -gt 0 ]]; do
     --build) build="$2"; shift 2 ;;
     --deadline) deadline="$2"; shift 2 ;;
     --no-write) write=0; shift ;;
+    --report-from) report_from="$2"; shift 2 ;;
     *) echo "mutation-check: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -51,7 +55,7 @@ M8 | runtime/include/smactl/runtime/pi.hpp | const bool winding = (high && s * e
 M10 | runtime/src/loop.cpp | if (daq.state() == DaqState::active) daq.stop(); | /* the final daq.stop() removed */ | smactl_runtime_tests | RuntimeLoop.*:RuntimeDaq.*:RuntimeSim*.*:*Fault*.* | loop: the final daq.stop() removed
 M6 | models/src/plant.cpp | damping_[j] = 2.0 * fp.damping_ratio[j] * std::sqrt | damping_[j] = fp.damping_ratio[j] * std::sqrt | smactl_tests | MotionLoad.*:FingerRig.*:FingerDynamics.* | finger damping 2 zeta sqrt(KM) -> zeta sqrt(KM)
 M11 | optimizer/src/ipopt_schedule.cpp | gu[rate_row(w, k)] = p_.rate_max * p_.dt - (shift(k + 1) - shift(k)); | gu[rate_row(w, k)] = kInf; | smactl_tests | IpoptSchedule.RespectsEveryLimit*:IpoptSchedule.TighterLimits*:IpoptSchedule.ATighterCurrentLimit*:IpoptSchedule.FrameKeepsEveryLimit | Ipopt NLP: heating-rate bound removed
-M4 | models/src/plant.cpp | return {s[0] - rig_.damping_N_s_per_m * v[0], 0}; | return {s[0], 0}; | smactl_tests | MotionLoad.*:MassRig.*:Resonances.* | mass rig: damping removed from dynamic_load
+M4 | models/src/plant.cpp | return {s[0] - rig_.damping_N_s_per_m * v[0], 0}; | (void)v; return {s[0], 0}; | smactl_tests | MotionLoad.*:MassRig.*:Resonances.* | mass rig: damping removed from dynamic_load
 M5 | models/src/plant.cpp | return bending_stiffness_N_m2_ * psi - 2.0 * d * (et->force_N - eb->force_N); | return bending_stiffness_N_m2_ * psi - d * (et->force_N - eb->force_N); | smactl_tests | BeamRig.*:FrameRig.* | beam moment balance 5.33: 2 d -> d
 M7 | optimizer/src/inverse_model.cpp | r.state.theta_C + theta_dot * dt, dt); | r.state.theta_C - theta_dot * dt, dt); | smactl_tests | InverseModel.* | inverse model: theta_d + theta_dot dt -> theta_d - theta_dot dt
 M12 | identify/src/tensile.cpp | problem.AddParameterBlock(xs.data(), kBlock); | problem.AddParameterBlock(xs.data(), kBlock); problem.SetParameterBlockConstant(xs.data()); | smactl_tests | IdentifyTensile.*:TensileLog.* | tensile fit: temperature slopes held constant
@@ -60,6 +64,53 @@ M1 | models/include/smactl/models/constitutive.hpp | d.p_theta = at.dp_dtheta[0]
 M2 | models/include/smactl/models/constitutive.hpp | const double xi_lo = m0 <= 0.0 ? -inf : 0.0; | const double xi_lo = m0 >= 1.0 ? -inf : 0.0; | smactl_tests | */ModelProperty.*:ShapeMemoryEffect.*:Pseudoelasticity.*:TemperatureDriver.*:InverseModel.* | temperature driver: the xi < 0 extension given to martensite instead of austenite
 M3 | models/include/smactl/models/wire.hpp | double decay(double dt_s) const { return std::exp(-dt_s / tau_s); } | double decay(double dt_s) const { return std::exp(-dt_s * tau_s); } | smactl_tests | LumpedThermal.*:MassRig.*:InverseModel.* | lumped thermal step: exp(-dt/tau) -> exp(-dt*tau)
 EOF
+
+if [[ -n "$report_from" ]]; then
+  mkdir -p docs/results
+  machine="\`$(uname -srm)\`, nproc $(nproc), $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+  compiler="$(${CXX:-c++} --version | head -n1)"
+  printf '%s\n' "$MUTATIONS" | python3 -c '
+import re, sys
+log, machine, compiler, jobs = sys.argv[1:5]
+table = [l.split(" | ") for l in sys.stdin.read().splitlines() if l.strip()]
+res, started, base = {}, [], None
+cur = None
+for l in open(log).read().splitlines():
+    m = re.match(r"== (M\d+): (.*)", l)
+    if m:
+        cur = m.group(1); started.append(cur)
+        if m.group(2) == "not run (deadline)": res[cur] = ("not run (deadline)", "", "")
+        continue
+    m = re.match(r"   baseline built and run in (\d+) s", l)
+    if m: base = int(m.group(1)); continue
+    m = re.match(r"   (caught \(\d+\)|\*\*survived\*\*|does not compile)(?:: (.*))? \((\d+) s\)$", l)
+    if m and cur: res[cur] = (m.group(1), m.group(2) or "", m.group(3))
+rows, total = [], (base or 0)
+count = {"caught": 0, "survived": 0, "compile": 0, "other": 0}
+for t in table:
+    i, f, what = t[0], t[1], t[6]
+    r = res.get(i) or (("interrupted (the run was stopped during it)", "", "") if i in started else ("not run", "", ""))
+    total += int(r[2] or 0)
+    k = "caught" if r[0].startswith("caught") else "survived" if "survived" in r[0] else "compile" if "compile" in r[0] else "other"
+    count[k] += 1
+    rows.append(f"| {i} | `{f}` | {what} | {r[0]} | {r[1]} | {r[2]} |")
+print("# Mutation check\n")
+print("Written by `scripts/mutation-check.sh --report-from` from the console output of a run of")
+print("`scripts/mutation-check.sh` that was stopped before its end: each one-line mutation below was applied")
+print("alone to a copy of the tree, the test binary that covers it rebuilt (incrementally, ccache) and run on")
+print("the suites that cover the mutated code (the filter in the script); a mutation is caught when a test")
+print("fails that passes on the unmutated tree.\n")
+print(f"- machine: {machine}")
+print(f"- build: RelWithDebInfo, {compiler}, ccache, `cmake --build -j{jobs}`, on a machine shared with other builds")
+print(f"- run time: {total} s for the baseline (build and run, {base} s) and the finished mutations; a mutation of")
+print("  constitutive.hpp or wire.hpp rebuilds most of the tree (M1: 1618 s here)")
+print("- result: %d caught, %d survived, %d do not compile, %d not finished, of %d" % (count["caught"], count["survived"], count["compile"], count["other"], len(table)))
+print("\n| id | file | mutation | result | failing tests | s |\n|---|---|---|---|---|---|")
+print("\n".join(rows))
+' "$report_from" "$machine" "$compiler" "$jobs" >docs/results/mutation-check.md
+  echo "wrote docs/results/mutation-check.md from $report_from"
+  exit 0
+fi
 
 field() { awk -F' [|] ' -v n="$2" '{print $n}' <<<"$1"; }
 now() { date +%s; }
@@ -192,14 +243,29 @@ PY
   echo "   $result${by:+: $by} (${dt} s)"
   rows+=("| $id | \`$file\` | $what | $result | $by | $dt |")
 done
-# leave the copy as the repository has it, and its binaries built from it
-build_targets "$work/final-build.log" $targets || true
 t_total=$(( $(now) - t_start ))
 
 summary="$caught caught, $survived survived, $broken do not compile, $skipped not run, of ${#selected[@]}"
 echo "== $summary; total ${t_total} s"
 
-if [[ $write == 1 ]]; then
+results=docs/results/mutation-check.md
+if [[ $write == 1 && -n "$only" && -f "$results" ]]; then
+  # a rerun of some mutations: their rows replaced in the existing results, the rerun noted
+  printf '%s\n' "${rows[@]}" | python3 -c '
+import sys
+path, note = sys.argv[1], sys.argv[2]
+new = {l.split(" | ")[0]: l for l in sys.stdin.read().splitlines() if l.startswith("| ")}
+out = []
+for l in open(path).read().splitlines():
+    key = l.split(" | ")[0]
+    out.append(new.pop(key, l) if l.startswith("| M") else l)
+    if l.startswith("- result:"):
+        out.append(note)
+out += list(new.values())
+open(path, "w").write("\n".join(out) + "\n")
+' "$results" "- rerun of ${only} alone (\`--only ${only}\`): ${t_total} s; its rows below are from that run"
+  echo "updated $results"
+elif [[ $write == 1 ]]; then
   mkdir -p docs/results
   {
     echo "# Mutation check"
@@ -217,7 +283,9 @@ if [[ $write == 1 ]]; then
     echo "| id | file | mutation | result | failing tests | s |"
     echo "|---|---|---|---|---|---|"
     printf '%s\n' "${rows[@]}"
-  } >docs/results/mutation-check.md
-  echo "wrote docs/results/mutation-check.md"
+  } >"$results"
+  echo "wrote $results"
 fi
+# leave the copy's binaries built from the tree as the repository has it (ccache: quick)
+build_targets "$work/final-build.log" $targets || true
 [[ $survived == 0 && $broken == 0 ]]
