@@ -17,7 +17,8 @@
 #             its cache when the relative layout matches)
 # --deadline  skip the mutations not started by this time (seconds since the epoch)
 # --report-from LOG  build and run nothing: write docs/results/mutation-check.md from the console
-#             output LOG of an interrupted run (the mutations it did not finish marked so)
+#             output LOG of runs (e.g. an interrupted one and a rerun with --only, concatenated;
+#             a mutation's last result counts; the mutations not finished marked so)
 # --no-write  print only, do not write docs/results/mutation-check.md (with --only, the rows of
 #             those mutations are replaced in the existing file)
 #
@@ -82,7 +83,7 @@ for l in open(log).read().splitlines():
         if m.group(2) == "not run (deadline)": res[cur] = ("not run (deadline)", "", "")
         continue
     m = re.match(r"   baseline built and run in (\d+) s", l)
-    if m: base = int(m.group(1)); continue
+    if m: base = (base or 0) + int(m.group(1)); continue
     m = re.match(r"   (caught \(\d+\)|\*\*survived\*\*|does not compile)(?:: (.*))? \((\d+) s\)$", l)
     if m and cur: res[cur] = (m.group(1), m.group(2) or "", m.group(3))
 rows, total = [], (base or 0)
@@ -95,15 +96,17 @@ for t in table:
     count[k] += 1
     rows.append(f"| {i} | `{f}` | {what} | {r[0]} | {r[1]} | {r[2]} |")
 print("# Mutation check\n")
-print("Written by `scripts/mutation-check.sh --report-from` from the console output of a run of")
-print("`scripts/mutation-check.sh` that was stopped before its end: each one-line mutation below was applied")
+print("Written by `scripts/mutation-check.sh --report-from` from the console output of runs of")
+print("`scripts/mutation-check.sh` (one stopped before its end; for a mutation run twice, its last run):")
+print("each one-line mutation below was applied")
 print("alone to a copy of the tree, the test binary that covers it rebuilt (incrementally, ccache) and run on")
 print("the suites that cover the mutated code (the filter in the script); a mutation is caught when a test")
 print("fails that passes on the unmutated tree.\n")
 print(f"- machine: {machine}")
 print(f"- build: RelWithDebInfo, {compiler}, ccache, `cmake --build -j{jobs}`, on a machine shared with other builds")
-print(f"- run time: {total} s for the baseline (build and run, {base} s) and the finished mutations; a mutation of")
-print("  constitutive.hpp or wire.hpp rebuilds most of the tree (M1: 1618 s here)")
+slow = max((int(r[2]), i) for i, r in res.items() if r[2])
+print(f"- run time: {total} s for the baselines (build and run of the unmutated tree, {base} s in all) and the finished mutations; a mutation of")
+print(f"  constitutive.hpp or wire.hpp rebuilds most of the tree (the slowest: {slow[1]}, {slow[0]} s)")
 print("- result: %d caught, %d survived, %d do not compile, %d not finished, of %d" % (count["caught"], count["survived"], count["compile"], count["other"], len(table)))
 print("\n| id | file | mutation | result | failing tests | s |\n|---|---|---|---|---|---|")
 print("\n".join(rows))
