@@ -57,6 +57,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(COMEDI REQUIRED IMPORTED_TARGET comedilib)
 
+add_subdirectory(common)
 add_subdirectory(models)
 add_subdirectory(trajectories)
 add_subdirectory(identify)

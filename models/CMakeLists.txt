@@ -31,4 +31,4 @@ add_library(smactl::models ALIAS smactl_models)
 target_include_directories(smactl_models
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(smactl_models PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+target_link_libraries(smactl_models PUBLIC Eigen3::Eigen smactl::common PRIVATE yaml-cpp)

@@ -11,13 +11,14 @@ target_include_directories(smactl_runtime_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(smactl_runtime_sim PUBLIC smactl::runtime smactl::models smactl::trajectories)
 
 # Runtime core (issue 7, docs/runtime.md): DAQ lifecycle, loop, safety, log ring, sim-remote
-# client, fault injection. Depends on nothing but the C++ library and pthreads.
+# client, fault injection. Depends on nothing but the C++ library, pthreads and the header-only
+# smactl::common.
 find_package(Threads REQUIRED)
 add_library(smactl_runtime_core src/config.cpp src/schedule.cpp src/clock.cpp src/daq.cpp src/loop.cpp
   src/log_sink.cpp src/remote.cpp src/fault_daq.cpp)
 add_library(smactl::runtime_core ALIAS smactl_runtime_core)
 target_include_directories(smactl_runtime_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(smactl_runtime_core PUBLIC Threads::Threads)
+target_link_libraries(smactl_runtime_core PUBLIC Threads::Threads smactl::common)
 target_link_libraries(smactl_runtime INTERFACE smactl_runtime_core)
 # The simulated rig behind the DAQ interface, in-process (sim) and served to sim-remote.
 target_sources(smactl_runtime_sim PRIVATE sim/src/sim_daq.cpp sim/src/rig_config.cpp sim/src/rig_server.cpp)
