@@ -93,9 +93,9 @@ std::vector<std::string> files_matching(const fs::path& dir, const std::string& 
 
 double metadata_number(const std::string& path, const std::string& key) {
   const tr::CsvTable t = tr::read_csv_file(path);
-  const auto it = t.metadata.find(key);
-  if (it == t.metadata.end()) throw UserError(path + ": metadata '# " + key + ":' missing");
-  return std::stod(it->second);
+  const std::optional<double> v = tr::metadata_number(t.metadata, key, path);
+  if (!v) throw UserError(path + ": metadata '# " + key + ":' missing");
+  return *v;
 }
 
 void write_text(const fs::path& path, const std::string& text) {

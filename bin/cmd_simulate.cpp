@@ -121,7 +121,7 @@ void run_simulate(const SimulateOptions& o) {
     if (auto it = s.metadata.find("rig"); it != s.metadata.end() && it->second != rig.name) {
       throw UserError(o.schedule + ": the schedule was made for rig '" + it->second + "', not '" + rig.name + "'");
     }
-    if (auto it = s.metadata.find("preparation_s"); it != s.metadata.end()) preparation_s = std::stod(it->second);
+    if (const auto v = tr::metadata_number(s.metadata, "preparation_s", s.source)) preparation_s = *v;
     // the runtime's own loop on the sim backend in simulated time: exactly what
     // `smactl run --daq sim` executes, so the two logs are identical (tests/test_cli_run.cpp)
     runtime::RuntimeConfig cfg = runtime::runtime_config(vr);

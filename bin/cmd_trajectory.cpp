@@ -383,7 +383,7 @@ void run_trajectory(const TrajectoryOptions& o) {
   j["columns"] = t.columns;
   j["rows"] = t.rows();
   j["duration_s"] = t.duration_s();
-  j["rate_Hz"] = std::stod(g.metadata["rate_Hz"]);
+  j["rate_Hz"] = tr::metadata_number(g.metadata, "rate_Hz", o.output).value_or(0.0);
   for (std::size_t c = 0; c < t.columns.size(); ++c) {
     const auto [lo, hi] = std::minmax_element(t.values[c].begin(), t.values[c].end());
     j["min"][t.columns[c]] = *lo;

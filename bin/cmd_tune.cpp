@@ -8,6 +8,7 @@
 // (optimizer/pi_tuning.hpp, docs/tuning.md "Tuning by simulation").
 #include "commands.hpp"
 
+#include <smactl/common/input.hpp>
 #include <smactl/models/plant.hpp>
 #include <smactl/optimizer/linear_models.hpp>
 #include <smactl/optimizer/pi_tuning.hpp>
@@ -105,16 +106,9 @@ op::LinearModuli parse_moduli(const std::string& text) {
     std::string s = parts[static_cast<std::size_t>(i)];
     s.erase(0, s.find_first_not_of(" \t"));
     s.erase(s.find_last_not_of(" \t") + 1);
-    std::size_t used = 0;
-    bool ok = !s.empty();
-    if (ok) {
-      try {
-        v[i] = std::stod(s, &used);
-      } catch (const std::exception&) {
-        ok = false;
-      }
-    }
-    if (!ok || used != s.size()) {
+    const smactl::input::Number num = smactl::input::parse_number(s);
+    v[i] = num.value;
+    if (num.error == smactl::input::NumberError::not_a_number || num.error == smactl::input::NumberError::empty) {
       throw UserError("--moduli '" + text + "': value " + std::to_string(i + 1) + " (" + kNames[i] +
                       ") '" + s + "' is not a number; " + expected);
     }
@@ -455,7 +449,7 @@ void run_simulate(const TuneOptions& o) {
       j["schedules"].push_back(
           {{"trajectory", so.schedules[i].metadata.at("trajectory")},
            {"samples", so.schedules[i].rows()},
-           {"preparation_s", std::stod(so.schedules[i].metadata.at("preparation_s"))},
+           {"preparation_s", tr::metadata_number(so.schedules[i].metadata, "preparation_s", so.schedules[i].source).value_or(0.0)},
            {"rms_before", r.schedule_rms_before.at(i)},
            {"rms_after", r.schedule_rms_after.at(i)}});
     }

@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/identify/logs.hpp>
 #include <smactl/models/wire.hpp>
 
@@ -225,13 +226,9 @@ std::optional<double> metadata_number(const ConvertedLog& log, const std::string
   const auto it = log.metadata.find(key);
   if (it == log.metadata.end()) return std::nullopt;
   const std::string& s = it->second;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  while (end && *end == ' ') ++end;
-  if (s.empty() || end == s.c_str() || (end && *end != '\0') || !std::isfinite(v)) {
-    throw LogError(log.source + ": metadata '# " + key + ": " + s + "': not a finite number");
-  }
-  return v;
+  const input::Number v = input::parse_number(s);
+  if (!v) throw LogError(log.source + ": metadata '# " + key + ": " + input::escape(s) + "': " + input::number_problem(s, v.error));
+  return v.value;
 }
 
 TensileLog tensile_log_from_table(const tr::CsvTable& table, const TensileLogOptions& options) {

@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/identify/thermal.hpp>
 
 #include <ceres/ceres.h>
@@ -224,18 +225,12 @@ RawLog read_log(const std::string& text, const std::string& source,
         }
         row_missing = true;
       } else {
-        const char* b = c.text.data();
-        const char* e = b + c.text.size();
-        if (*b == '+') ++b;
-        const auto [ptr, ec] = std::from_chars(b, e, v);
-        if (ec != std::errc() || ptr != e) {
-          throw TransientLogError(where(line_no, c.column) + " (column '" + name + "'): '" +
-                                  c.text + "' is not a number");
+        const input::Number num = input::parse_number(c.text);
+        if (!num) {
+          throw TransientLogError(where(line_no, c.column) + " (column '" + name + "'): " +
+                                  input::number_problem(c.text, num.error));
         }
-        if (!std::isfinite(v)) {
-          throw TransientLogError(where(line_no, c.column) + " (column '" + name + "'): '" +
-                                  c.text + "' is not finite");
-        }
+        v = num.value;
         v = unit_of[q]->scale * v + unit_of[q]->offset;
       }
       log.values[q].push_back(v);
@@ -329,11 +324,7 @@ RawLog read_log(const std::string& text, const std::string& source,
 }
 
 std::string read_file_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw TransientLogError(path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return input::read_file<TransientLogError>(path, input::kMaxCsvBytes, "transient log");
 }
 
 int finite_count(const std::vector<double>& v) {

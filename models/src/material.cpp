@@ -203,13 +203,14 @@ Material parse_material(const std::string& text, const std::string& source) {
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw MaterialError(source + ":" + std::to_string(e.mark.line + 1) + ":" +
-                        std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg);
+                        std::to_string(e.mark.column + 1) + ": not valid YAML: " + input::escape(e.msg, 200));
   }
   if (!root.IsMap()) throw MaterialError(source + ": expected a YAML mapping (format: smactl-material/1)");
+  yaml_input::reject_duplicate_keys<MaterialError>(root, source);
   const YAML::Node format = root["format"];
   if (!format || !format.IsScalar() || format.Scalar() != "smactl-material/1") {
     throw MaterialError((format ? where(source, format) : source) + ": key 'format': expected 'smactl-material/1', got '" +
-                        (format && format.IsScalar() ? format.Scalar() : std::string("(missing)")) + "'");
+                        (format && format.IsScalar() ? input::escape(format.Scalar()) : std::string("(missing)")) + "'");
   }
   Material mat;
   mat.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar() : std::string("unnamed");
@@ -281,11 +282,7 @@ Material parse_material(const std::string& text, const std::string& source) {
 }
 
 Material load_material_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw MaterialError(path + ": cannot open material file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_material(ss.str(), path);
+  return parse_material(input::read_file<MaterialError>(path, input::kMaxYamlBytes, "material file"), path);
 }
 
 const Material& default_material() {

@@ -144,7 +144,7 @@ RigType parse_type(const YAML::Node& root, const Reader& rd) {
       {"beam", RigType::beam},     {"frame", RigType::frame}};
   const auto it = types.find(t.Scalar());
   if (it == types.end()) {
-    throw RigError(where(rd.source(), t) + ": key 'type': unknown rig type '" + t.Scalar() +
+    throw RigError(where(rd.source(), t) + ": key 'type': unknown rig type '" + input::escape(t.Scalar()) +
                    "' (expected mass, bias-spring, differential, finger, beam or frame)");
   }
   return it->second;
@@ -504,7 +504,7 @@ DaqChannelSpec parse_daq_channel(const YAML::Node& e, const Reader& rd, const st
     static const std::set<std::string> arefs = {"ground", "common", "diff", "other"};
     if (!a.IsScalar() || !arefs.count(a.Scalar())) {
       throw RigError(where(rd.source(), a) + ": key '" + pre + "aref': value '" +
-                     (a.IsScalar() ? a.Scalar() : std::string("?")) + "' is not one of ground, common, diff, other");
+                     (a.IsScalar() ? input::escape(a.Scalar()) : std::string("?")) + "' is not one of ground, common, diff, other");
     }
     c.aref = a.Scalar();
   }
@@ -573,7 +573,7 @@ void parse_safety(const YAML::Node& root, const Reader& rd, Rig& rig) {
   const auto policy_text = [&](const YAML::Node& n, const std::string& key) {
     static const std::set<std::string> ok = {"warn", "hold", "stop"};
     if (!n.IsScalar() || !ok.count(n.Scalar())) {
-      throw RigError(where(rd.source(), n) + ": key '" + key + "': value '" + (n.IsScalar() ? n.Scalar() : "?") +
+      throw RigError(where(rd.source(), n) + ": key '" + key + "': value '" + (n.IsScalar() ? input::escape(n.Scalar()) : "?") +
                      "' is not a policy (expected warn, hold or stop)");
     }
     return n.Scalar();
@@ -598,7 +598,7 @@ void parse_safety(const YAML::Node& root, const Reader& rd, Rig& rig) {
   if (const YAML::Node n = s["schedule_current"]) {
     if (!n.IsScalar() || (n.Scalar() != "refuse" && n.Scalar() != "clamp")) {
       throw RigError(where(rd.source(), n) + ": key 'safety.schedule_current': value '" +
-                     (n.IsScalar() ? n.Scalar() : "?") + "' is not refuse or clamp");
+                     (n.IsScalar() ? input::escape(n.Scalar()) : "?") + "' is not refuse or clamp");
     }
     sp.schedule_current = n.Scalar();
   }
@@ -641,15 +641,16 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw RigError(source + ":" + std::to_string(e.mark.line + 1) + ":" +
-                   std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg);
+                   std::to_string(e.mark.column + 1) + ": not valid YAML: " + input::escape(e.msg, 200));
   }
   if (!root.IsMap()) throw RigError(source + ": expected a YAML mapping (format: smactl-rig/1)");
+  yaml_input::reject_duplicate_keys<RigError>(root, source);
   const Reader rd(source);
   const YAML::Node format = root["format"];
   if (!format || !format.IsScalar() || format.Scalar() != "smactl-rig/1") {
     throw RigError((format ? where(source, format) : source) +
                    ": key 'format': expected 'smactl-rig/1', got '" +
-                   (format && format.IsScalar() ? format.Scalar() : std::string("(missing)")) + "'");
+                   (format && format.IsScalar() ? input::escape(format.Scalar()) : std::string("(missing)")) + "'");
   }
   Rig rig;
   rig.source = source;
@@ -733,7 +734,7 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
   if (keys.count("prestrain")) parse_prestrain(root, rd, rig);
   if (const YAML::Node a = root["amplifier"]) {  // before pi: and daq:, whose keys are the channels
     if (!a.IsScalar() || (a.Scalar() != "single" && a.Scalar() != "per-wire")) {
-      throw RigError(where(source, a) + ": key 'amplifier': value '" + (a.IsScalar() ? a.Scalar() : "?") +
+      throw RigError(where(source, a) + ": key 'amplifier': value '" + (a.IsScalar() ? input::escape(a.Scalar()) : "?") +
                      "' is not an amplifier set-up (expected single: one amplifier per pair whose sign picks "
                      "the wire, as in the thesis; or per-wire: one amplifier per wire)");
     }
@@ -770,12 +771,9 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
 }
 
 Rig load_rig_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw RigError(path + ": cannot open rig file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = input::read_file<RigError>(path, input::kMaxYamlBytes, "rig file");
   const std::filesystem::path p(path);
-  return parse_rig(ss.str(), path, p.has_parent_path() ? p.parent_path().string() : ".");
+  return parse_rig(text, path, p.has_parent_path() ? p.parent_path().string() : ".");
 }
 
 std::vector<std::string> builtin_rig_names() {

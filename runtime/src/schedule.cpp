@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/runtime/schedule.hpp>
 
 #include <cmath>
@@ -23,10 +24,10 @@ std::string at(const ScheduleData& s, std::size_t row) {
 std::vector<ClampedRange> validate_schedule(const RuntimeConfig& cfg, ScheduleData& s) {
   const std::string head = s.source + (s.header_line > 0 ? ":" + std::to_string(s.header_line) : "");
   if (s.format != "smactl-schedule/1") {
-    throw ScheduleError(s.source + ": format '" + s.format + "', expected 'smactl-schedule/1'");
+    throw ScheduleError(s.source + ": format '" + input::escape(s.format) + "', expected 'smactl-schedule/1'");
   }
   if (!s.rig.empty() && s.rig != cfg.rig_name) {
-    throw ScheduleError(s.source + ": '# rig: " + s.rig + "': the schedule was made for rig '" + s.rig +
+    throw ScheduleError(s.source + ": '# rig: " + input::escape(s.rig) + "': the schedule was made for rig '" + input::escape(s.rig) +
                         "', expected '" + cfg.rig_name + "'");
   }
   if (std::abs(s.sample_rate_Hz - cfg.sample_rate_Hz) > 1e-9 * cfg.sample_rate_Hz) {

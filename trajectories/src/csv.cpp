@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/trajectories/csv.hpp>
 
 #include <charconv>
@@ -51,7 +52,7 @@ std::optional<std::size_t> CsvTable::find(const std::string& name) const {
 std::size_t CsvTable::require(const std::string& name) const {
   if (auto i = find(name)) return *i;
   std::string have;
-  for (const auto& c : columns) have += (have.empty() ? "" : ", ") + c;
+  for (const auto& c : columns) have += (have.empty() ? "" : ", ") + input::escape(c);
   throw CsvError(source + ":" + std::to_string(header_line) + ": missing column '" + name +
                  "' (columns: " + have + ")");
 }
@@ -84,7 +85,7 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
       for (const auto& c : cells) {
         if (c.text.empty()) throw CsvError(at(source, line_no, c.column) + ": empty column name in header");
         if (!seen.insert(c.text).second) {
-          throw CsvError(at(source, line_no, c.column) + ": duplicate column '" + c.text + "'");
+          throw CsvError(at(source, line_no, c.column) + ": duplicate column '" + input::escape(c.text) + "'");
         }
         t.columns.push_back(c.text);
       }
@@ -100,26 +101,19 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
         const auto last = line.find_last_not_of(" \t");
         const int end_col = static_cast<int>(last == std::string::npos ? 0 : last + 1) + 1;
         throw CsvError(at(source, line_no, end_col) + ": " + counts + ": no cell for column '" +
-                       t.columns[cells.size()] + "'");
+                       input::escape(t.columns[cells.size()]) + "'");
       }
       throw CsvError(at(source, line_no, cells[t.columns.size()].column) + ": " + counts +
-                     ": extra cell after the last column '" + t.columns.back() + "'");
+                     ": extra cell after the last column '" + input::escape(t.columns.back()) + "'");
     }
     std::vector<double> row(cells.size());
     for (std::size_t j = 0; j < cells.size(); ++j) {
       const Cell& c = cells[j];
-      const std::string where = at(source, line_no, c.column) + " (column '" + t.columns[j] + "')";
+      const std::string where = at(source, line_no, c.column) + " (column '" + input::escape(t.columns[j]) + "')";
       if (c.text.empty()) throw CsvError(where + ": empty cell");
-      double v = 0;
-      const char* b = c.text.data();
-      const char* e = b + c.text.size();
-      if (*b == '+' && c.text.size() > 1 && c.text[1] != '-') ++b;  // from_chars takes no '+'
-      const auto res = std::from_chars(b, e, v);
-      if (res.ec != std::errc() || res.ptr != e) {
-        throw CsvError(where + ": '" + c.text + "' is not a number");
-      }
-      if (!std::isfinite(v)) throw CsvError(where + ": '" + c.text + "' is not a finite number");
-      row[j] = v;
+      const input::Number v = input::parse_number(c.text);
+      if (!v) throw CsvError(where + ": " + input::number_problem(c.text, v.error));
+      row[j] = v.value;
     }
     t.rows.push_back(std::move(row));
     t.line_numbers.push_back(line_no);
@@ -129,11 +123,19 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
 }
 
 CsvTable read_csv_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_csv(ss.str(), path);
+  return parse_csv(input::read_file<CsvError>(path, input::kMaxCsvBytes, "CSV file"), path);
+}
+
+std::optional<double> metadata_number(const std::map<std::string, std::string>& metadata, const std::string& key,
+                                      const std::string& source) {
+  const auto it = metadata.find(key);
+  if (it == metadata.end()) return std::nullopt;
+  const input::Number v = input::parse_number(it->second);
+  if (!v) {
+    throw CsvError(source + ": '# " + key + ": " + input::escape(it->second) + "': " +
+                   input::number_problem(it->second, v.error));
+  }
+  return v.value;
 }
 
 void write_csv(std::ostream& os, const std::vector<std::string>& columns,

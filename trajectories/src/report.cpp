@@ -101,14 +101,7 @@ RunSummary summarize_run(const CsvTable& log, double skip_s, const std::optional
   if (skip_s < 0) {
     skip_s = 0;
     for (const char* key : {"preparation_s", "skip_s"}) {
-      const auto it = log.metadata.find(key);
-      if (it == log.metadata.end()) continue;
-      try {
-        skip_s = std::stod(it->second);
-      } catch (const std::exception&) {
-        throw CsvError(log.source + ": metadata '" + key + "': '" + it->second +
-                       "' is not a number of seconds");
-      }
+      if (const auto v = metadata_number(log.metadata, key, log.source)) skip_s = *v;
     }
   }
   s.skip_s = skip_s;

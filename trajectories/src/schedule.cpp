@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/schedule.hpp>
 
@@ -8,13 +9,9 @@
 namespace smactl::trajectories {
 
 double Schedule::sample_rate_Hz() const {
-  const auto it = metadata.find("sample_rate_Hz");
-  if (it == metadata.end()) throw CsvError(source + ": schedule has no '# sample_rate_Hz:' line");
-  try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    throw CsvError(source + ": '# sample_rate_Hz: " + it->second + "' is not a number");
-  }
+  const std::optional<double> r = metadata_number(metadata, "sample_rate_Hz", source);
+  if (!r) throw CsvError(source + ": schedule has no '# sample_rate_Hz:' line");
+  return *r;
 }
 
 Schedule parse_schedule(const std::string& text, const std::string& source) {
@@ -26,7 +23,7 @@ Schedule parse_schedule(const std::string& text, const std::string& source) {
   const auto fmt = t.metadata.find("format");
   if (fmt == t.metadata.end() || fmt->second != kScheduleFormat) {
     throw CsvError(source + ": expected a '# format: " + kScheduleFormat + "' line, got " +
-                   (fmt == t.metadata.end() ? std::string("none") : "'" + fmt->second + "'"));
+                   (fmt == t.metadata.end() ? std::string("none") : "'" + input::escape(fmt->second) + "'"));
   }
   const double rate = s.sample_rate_Hz();
   if (!(rate > 0)) throw CsvError(source + ": sample_rate_Hz must be > 0");
@@ -45,7 +42,7 @@ Schedule parse_schedule(const std::string& text, const std::string& source) {
       s.pred_columns.push_back(n.substr(5));
       pred_c.push_back(c);
     } else {
-      throw CsvError(source + ":" + std::to_string(t.header_line) + ": column '" + n +
+      throw CsvError(source + ":" + std::to_string(t.header_line) + ": column '" + input::escape(n) +
                      "' is not part of a schedule (time_s, ref_*, current_<channel>_A, pred_*)");
     }
   }
@@ -79,11 +76,7 @@ Schedule parse_schedule(const std::string& text, const std::string& source) {
 }
 
 Schedule read_schedule_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CsvError(path + ": cannot open schedule file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_schedule(ss.str(), path);
+  return parse_schedule(input::read_file<CsvError>(path, input::kMaxCsvBytes, "schedule file"), path);
 }
 
 void write_schedule(std::ostream& os, const Schedule& s) {

@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/trajectories/trajectory.hpp>
 
 #include <algorithm>
@@ -334,11 +335,7 @@ Trajectory parse_trajectory(const std::string& text, const std::string& source) 
 }
 
 Trajectory read_trajectory_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CsvError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_trajectory(ss.str(), path);
+  return parse_trajectory(input::read_file<CsvError>(path, input::kMaxCsvBytes, "trajectory file"), path);
 }
 
 void write_trajectory(std::ostream& os, const Trajectory& t,

@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/trajectories/csv.hpp>
 
@@ -136,7 +137,7 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
   d.line = s.line_numbers;
   const std::size_t n_ch = cfg.channels.size();
   std::string have;
-  for (const std::string& c : s.channels) have += (have.empty() ? "" : ", ") + ("current_" + c + "_A");
+  for (const std::string& c : s.channels) have += (have.empty() ? "" : ", ") + ("current_" + input::escape(c) + "_A");
   if (s.channels.size() != n_ch) {
     throw ScheduleError(head + ": the schedule has " + std::to_string(s.channels.size()) + " current columns (" +
                         have + "), expected " + std::to_string(n_ch) + " for rig '" + cfg.rig_name + "'");
@@ -144,7 +145,7 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
   for (std::size_t c = 0; c < n_ch; ++c) {
     std::size_t found = s.channels.size();
     for (std::size_t i = 0; i < s.channels.size(); ++i) {
-      if (s.channels[i] == cfg.channels[c].name || n_ch == 1) found = i;
+      if (s.channels[i] == cfg.channels[c].name) found = i;  // by name, one channel too
     }
     if (found == s.channels.size()) {
       throw ScheduleError(head + ": no column current_" + cfg.channels[c].name + "_A for rig '" + cfg.rig_name +
@@ -172,7 +173,7 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
   if (auto it = s.metadata.find("method"); it != s.metadata.end()) d.method = it->second;
   if (auto it = s.metadata.find("pi_reference"); it != s.metadata.end()) {
     if (it->second != "planned" && it->second != "desired") {
-      throw ScheduleError(head + ": '# pi_reference: " + it->second + "' is not one of planned, desired");
+      throw ScheduleError(head + ": '# pi_reference: " + input::escape(it->second) + "' is not one of planned, desired");
     }
     d.pi_reference = it->second;
   }

@@ -36,7 +36,14 @@ struct CsvTable {
 /// a missing header, a row with too few or too many cells, an empty or non-numeric cell, NaN or
 /// infinite values, and duplicate column names.
 CsvTable parse_csv(const std::string& text, const std::string& source);
+/// Reads a regular file of at most input::kMaxCsvBytes (docs/formats.md); refuses devices and FIFOs.
 CsvTable read_csv_file(const std::string& path);
+
+/// metadata[key] as a number (the strict parser, smactl/common/input.hpp: no trailing text, no
+/// NaN or infinity, under- and overflow named); nullopt when the key is absent. Throws CsvError
+/// "SOURCE: '# KEY: VALUE': reason".
+std::optional<double> metadata_number(const std::map<std::string, std::string>& metadata, const std::string& key,
+                                      const std::string& source);
 
 /// Writes a table of text cells (numbers formatted by the caller) with metadata lines first.
 void write_csv(std::ostream& os, const std::vector<std::string>& columns,
