@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/runtime/remote.hpp>
 
 #include <arpa/inet.h>
@@ -72,7 +73,17 @@ DaqStatus RemoteDaq::call(remote::Op op, std::size_t count) {
     }
     if (static_cast<std::size_t>(n) < remote::kHeaderSize || in_.magic != remote::kMagic) continue;
     if (in_.seq != seq_) continue;  // a late reply to an earlier call
-    return static_cast<DaqStatus>(in_.status);
+    if (const char* why = remote::check_received(in_, static_cast<std::size_t>(n))) {
+      return fail(DaqStatus::read_error, "sim-remote %s:%d: malformed reply (%zd bytes, count %u, text_size %u): %s",
+                  host_.c_str(), port_, n, in_.count, in_.text_size, why);
+    }
+    if (in_.op != out_.op || in_.status > static_cast<std::uint16_t>(DaqStatus::timeout)) {
+      return fail(DaqStatus::read_error, "sim-remote %s:%d: malformed reply (op %u to op %u, status %u)",
+                  host_.c_str(), port_, in_.op, out_.op, in_.status);
+    }
+    const auto status = static_cast<DaqStatus>(in_.status);
+    if (status == DaqStatus::ok) return status;
+    return fail(status, "sim-remote %s:%d: the server answered %s", host_.c_str(), port_, to_string(status));
   }
 }
 
@@ -92,11 +103,23 @@ DaqStatus RemoteDaq::do_open() {
   timeout_s_ = std::max(t, 1.0);  // the first contact may wait for the server to come up
   const DaqStatus s = call(remote::Op::hello, 0);
   timeout_s_ = t;
+  if (s == DaqStatus::read_error) return DaqStatus::no_device;  // malformed: call() said why
   if (s == DaqStatus::timeout || s == DaqStatus::no_device) {
     return fail(DaqStatus::no_device, "sim-remote %s:%d: no rig-sim server answers (start `smactl rig-sim --rig R --port %d`)",
                 host_.c_str(), port_, port_);
   }
-  if (s != DaqStatus::ok) return fail(s, "sim-remote: the server refused hello");
+  if (s != DaqStatus::ok) {
+    return fail(s, "sim-remote %s:%d: the server refused hello: %s", host_.c_str(), port_,
+                input::escape(std::string_view(in_.text, in_.text_size)).c_str());
+  }
+  // the counts are small whole numbers; anything else (NaN, 1e300, -1) is a broken server
+  const auto whole = [](double v) { return v >= 0 && v <= static_cast<double>(remote::kMaxValues) && v == std::floor(v); };
+  if (in_.count < 4 || !whole(in_.values[0]) || !whole(in_.values[1]) || !whole(in_.values[2]) ||
+      !(in_.values[3] > 0) || !std::isfinite(in_.values[3])) {
+    return fail(DaqStatus::no_device, "sim-remote %s:%d: malformed hello reply (count %u; outputs %g, channels %g, "
+                "diagnostics %g, rate %g Hz)", host_.c_str(), port_, in_.count, in_.values[0], in_.values[1],
+                in_.values[2], in_.values[3]);
+  }
   server_out_ = static_cast<std::size_t>(in_.values[0]);
   server_ch_ = static_cast<std::size_t>(in_.values[1]);
   server_rate_ = in_.values[3];
@@ -111,6 +134,10 @@ DaqStatus RemoteDaq::do_open() {
     }
   }
   n_diag_ = diag_names_.size();
+  if (n_diag_ != static_cast<std::size_t>(in_.values[2]) || server_out_ + n_diag_ > remote::kMaxValues) {
+    return fail(DaqStatus::no_device, "sim-remote %s:%d: malformed hello reply (%zu diagnostic names, %g announced)",
+                host_.c_str(), port_, n_diag_, in_.values[2]);
+  }
   diag_.assign(n_diag_, 0);
   return DaqStatus::ok;
 }
@@ -119,7 +146,7 @@ DaqStatus RemoteDaq::do_configure(const RuntimeConfig& cfg) {
   if (server_rig_ != cfg.rig_name || server_out_ != cfg.outputs.size() || server_ch_ != cfg.channels.size()) {
     return fail(DaqStatus::config_error,
                 "sim-remote: the rig-sim server runs rig '%s' (%zu outputs, %zu channels), expected '%s' (%zu, %zu)",
-                server_rig_.c_str(), server_out_, server_ch_, cfg.rig_name.c_str(), cfg.outputs.size(),
+                input::escape(server_rig_).c_str(), server_out_, server_ch_, cfg.rig_name.c_str(), cfg.outputs.size(),
                 cfg.channels.size());
   }
   if (std::abs(server_rate_ - cfg.sample_rate_Hz) > 1e-9 * cfg.sample_rate_Hz) {
@@ -154,6 +181,7 @@ DaqStatus RemoteDaq::do_write(std::span<const double> current_A, std::span<doubl
   for (std::size_t c = 0; c < n_ch_; ++c) out_.values[c] = current_A[c];
   const DaqStatus s = call(remote::Op::write, n_ch_);
   if (s != DaqStatus::ok) return s == DaqStatus::timeout ? s : DaqStatus::write_error;
+  if (in_.count != n_ch_) return fail(DaqStatus::write_error, "sim-remote: write reply of %u values, expected %zu", in_.count, n_ch_);
   for (std::size_t c = 0; c < n_ch_; ++c) written_A[c] = in_.values[c];
   return DaqStatus::ok;
 }

@@ -33,8 +33,24 @@ struct Message {
   char text[kMaxText] = {};  ///< hello: "rig=<name>\ndiagnostics=<a,b,c>\n"
 };
 inline constexpr std::size_t kHeaderSize = offsetof(Message, values);
+/// Bytes of a datagram carrying m: the header and `count` values, or with text every value slot
+/// and text_size characters. Only for a message whose count and text_size are within their
+/// maximums (check_received checks a received one).
 inline std::size_t wire_size(const Message& m) {
   return m.text_size ? sizeof(Message) - kMaxText + m.text_size : kHeaderSize + m.count * sizeof(double);
+}
+
+/// Why a datagram of n bytes received into m cannot be used (nullptr: it can): too short for
+/// its header, the wrong magic, count or text_size above their maximums, or fewer bytes than
+/// its count and text_size say (the rest of m would be stale values of an earlier message).
+/// Both sides check every message with it before reading anything past the header.
+inline const char* check_received(const Message& m, std::size_t n) {
+  if (n < kHeaderSize) return "shorter than the header";
+  if (m.magic != kMagic) return "wrong magic";
+  if (m.count > kMaxValues) return "count above the protocol's maximum";
+  if (m.text_size > kMaxText) return "text_size above the protocol's maximum";
+  if (n < wire_size(m)) return "shorter than its count or text_size says";
+  return nullptr;
 }
 
 }  // namespace remote
