@@ -55,14 +55,21 @@ void add_rig_sim_commands(CLI::App& app) {
   r->add_option("--port", o->server.port, "UDP port (0: any free one, printed and written to --port-file)")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
-  r->add_option("--bind", o->server.bind_address, "Address to listen on")->capture_default_str();
+  r->add_option("--bind", o->server.bind_address, "Address to listen on (loopback: 127.x.x.x)")->capture_default_str();
+  r->add_flag("--allow-non-loopback", o->server.allow_non_loopback,
+              "Allow a --bind address outside 127.0.0.0/8 (the protocol has no authentication: anyone who reaches "
+              "the port drives the rig's current)");
+  r->add_option("--session-timeout-s", o->server.session_timeout_s,
+                "A session whose client is silent this long may be replaced by another client's hello")
+      ->check(finite_number(false))
+      ->capture_default_str();
   r->add_option("--port-file", o->port_file, "Write the bound port to this file");
   r->add_flag("--once", o->server.once, "Exit when the first session ends");
   r->add_option("--watchdog-s", o->server.watchdog_s, "Zero the current after this long without a write")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(true))
       ->capture_default_str();
   r->add_option("--idle-exit-s", o->server.idle_exit_s, "Exit after this long without any message (0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_number(true))
       ->capture_default_str();
   r->callback([o] { run_rig_sim(*o); });
 }
