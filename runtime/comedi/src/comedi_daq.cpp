@@ -1,3 +1,4 @@
+#include <smactl/runtime/comedi_convert.hpp>
 #include <smactl/runtime/comedi_daq.hpp>
 
 #include <comedilib.h>
@@ -19,7 +20,17 @@ struct Channel {
   lsampl_t maxdata = 0;
   comedi_polynomial_t poly{};  ///< raw -> volts (inputs) or volts -> raw (outputs)
   comedi_polynomial_t back{};  ///< outputs: raw -> volts (what was written)
+  comedi_convert::Polynomial from_volts;  ///< outputs: poly, for the clamped conversion
+  lsampl_t zero_raw = 0;                  ///< outputs: the code of zero current
 };
+
+comedi_convert::Polynomial copy(const comedi_polynomial_t& p) {
+  comedi_convert::Polynomial c;
+  for (int i = 0; i < 4; ++i) c.coefficients[i] = p.coefficients[i];
+  c.expansion_origin = p.expansion_origin;
+  c.order = p.order;
+  return c;
+}
 
 const char* err() { return comedi_strerror(comedi_errno()); }
 
@@ -110,6 +121,22 @@ DaqStatus ComediDaq::do_configure(const RuntimeConfig& cfg) {
     }
     return DaqStatus::ok;
   };
+  // outputs: the currents the channel may command, and zero, must lie inside the AO range
+  const auto fit = [&](const ChannelConfig& c, const std::string& what, Channel& ch) -> DaqStatus {
+    ch.from_volts = copy(ch.poly);
+    const comedi_range* rg = comedi_get_range(m.dev, static_cast<unsigned>(c.daq.subdevice),
+                                              static_cast<unsigned>(c.daq.channel), static_cast<unsigned>(c.daq.range));
+    if (!rg) {
+      return fail(DaqStatus::config_error, "comedi %s: %s: range %d: %s", device_.c_str(), what.c_str(), c.daq.range,
+                  err());
+    }
+    const std::string why = comedi_convert::check_output_range(device_ + ": " + what, c.daq.range, rg->min, rg->max,
+                                                               c.daq, c.max_current_A, c.is_signed);
+    if (!why.empty()) return fail(DaqStatus::config_error, "comedi %s", why.c_str());
+    ch.zero_raw = comedi_convert::raw_from_volts(comedi_convert::volts_for_current(0, c.daq), ch.from_volts,
+                                                 ch.maxdata, 0);
+    return DaqStatus::ok;
+  };
   for (const OutputConfig& o : cfg.outputs) {
     Channel ch;
     ch.file_per_si = o.file_per_si;
@@ -119,7 +146,9 @@ DaqStatus ComediDaq::do_configure(const RuntimeConfig& cfg) {
   }
   for (const ChannelConfig& c : cfg.channels) {
     Channel ch;
-    const DaqStatus s = setup(c.daq, "output '" + c.name + "' (daq.outputs." + c.name + ")", COMEDI_SUBD_AO, false, ch);
+    const std::string what = "output '" + c.name + "' (daq.outputs." + c.name + ")";
+    DaqStatus s = setup(c.daq, what, COMEDI_SUBD_AO, false, ch);
+    if (s == DaqStatus::ok) s = fit(c, what, ch);
     if (s != DaqStatus::ok) return s;
     m.out.push_back(ch);
   }
@@ -149,8 +178,8 @@ DaqStatus ComediDaq::do_read(std::span<double> y) {
 DaqStatus ComediDaq::do_write(std::span<const double> current_A, std::span<double> written_A) {
   for (std::size_t i = 0; i < impl_->out.size(); ++i) {
     const Channel& ch = impl_->out[i];
-    const double volts = (current_A[i] - ch.map.offset) / ch.map.per_volt;
-    const lsampl_t raw = comedi_from_physical(volts, &ch.poly);
+    const double volts = comedi_convert::volts_for_current(current_A[i], ch.map);
+    const lsampl_t raw = comedi_convert::raw_from_volts(volts, ch.from_volts, ch.maxdata, ch.zero_raw);
     if (comedi_data_write(impl_->dev, static_cast<unsigned>(ch.map.subdevice), static_cast<unsigned>(ch.map.channel),
                           static_cast<unsigned>(ch.map.range), static_cast<unsigned>(ch.map.aref), raw) < 0) {
       return fail(DaqStatus::write_error, "comedi %s: write to subdevice %d channel %d failed: %s", device_.c_str(),
@@ -164,7 +193,7 @@ DaqStatus ComediDaq::do_write(std::span<const double> current_A, std::span<doubl
 DaqStatus ComediDaq::do_zero() {
   DaqStatus worst = DaqStatus::ok;
   for (const Channel& ch : impl_->out) {
-    const lsampl_t raw = comedi_from_physical(-ch.map.offset / ch.map.per_volt, &ch.poly);
+    const lsampl_t raw = ch.zero_raw;
     if (comedi_data_write(impl_->dev, static_cast<unsigned>(ch.map.subdevice), static_cast<unsigned>(ch.map.channel),
                           static_cast<unsigned>(ch.map.range), static_cast<unsigned>(ch.map.aref), raw) < 0) {
       worst = fail(DaqStatus::write_error, "comedi %s: zeroing subdevice %d channel %d failed: %s", device_.c_str(),
