@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -113,6 +114,9 @@ RunCamera open_run_camera(const RunOptions& o, const md::Rig& rig) {
 }
 
 void run_run(const RunOptions& o) {
+  if (std::error_code ec; o.output == o.schedule || std::filesystem::equivalent(o.output, o.schedule, ec)) {
+    throw UserError("-o " + o.output + ": is the --schedule file; the run log would overwrite it");
+  }
   const md::Rig rig = [&] {
     try {
       return md::resolve_rig(o.rig);
@@ -271,7 +275,7 @@ void add_run_commands(CLI::App& app) {
                 "Frame rigs: curvatures from the camera instead of the DAQ: dir:PATH (replay *.pgm/*.png frames, "
                 "one per tick), v4l2:/dev/videoN, or synthetic (renders the simulated plant's true shape each tick: "
                 "only with --daq sim)");
-  r->add_option("--timeout-s", o->timeout_s, "sim-remote: reply timeout")->check(CLI::PositiveNumber)->capture_default_str();
+  r->add_option("--timeout-s", o->timeout_s, "sim-remote: reply timeout")->check(finite_number(false))->capture_default_str();
   r->add_flag("--realtime", o->realtime, "SCHED_FIFO and mlockall (warns and continues when not permitted)");
   r->add_option("-o,--output", o->output, "Run log CSV")->required();
   r->add_flag("--json", o->json, "Print a one-object JSON summary");

@@ -293,18 +293,18 @@ void add_schedule_commands(CLI::App& app) {
   s->add_option("--max-sustained-current-A", o->max_sustained_current_A,
                 "ipopt: limit on the channel's sustained RMS current (default: the rig's "
                 "limits.max_sustained_current_A, none if absent)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_number(false));
   s->add_option("--max-current-A", o->max_current_A,
                 "ipopt: current limit of every channel, at most the rig's limits.max_current_A (default: that)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_number(false));
   s->add_option("--max-temperature-C", o->max_temperature_C,
                 "ipopt: wire temperature limit, at most the rig's limits.max_temperature_C (default: that)");
   s->add_option("--max-heating-rate-K-per-s", o->max_heating_rate_K_per_s,
                 "ipopt: heating-rate limit, at most the rig's limits.max_heating_rate_K_per_s (default: that)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_number(false));
   s->add_option("--sustained-window-s", o->sustained_window_s,
                 "ipopt: time constant of that exponentially weighted RMS (default: the rig's, 10 s)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_number(false));
   s->add_option("--rig", o->rig, "Rig file or built-in rig")->capture_default_str();
   s->add_option("--trajectory", o->trajectory, "Trajectory CSV (time_s + output columns)")
       ->required()

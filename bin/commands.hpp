@@ -2,6 +2,8 @@
 // runs them through the libraries; this layer only parses, calls and prints.
 #pragma once
 
+#include <smactl/common/input.hpp>
+
 #include <CLI/CLI.hpp>
 
 #include <string>
@@ -30,6 +32,19 @@ void add_camera_commands(CLI::App& app);
 
 /// The unit of an RMS of a schedule file's output column (file unit "per_m" is 1/m).
 inline std::string rms_unit(const std::string& file_unit) { return file_unit == "per_m" ? "1/m" : file_unit; }
+
+/// A number option checked by the strict parser (smactl/common/input.hpp): finite, no trailing
+/// text, > 0 (or >= 0 with allow_zero). CLI11's PositiveNumber lets "nan" through (NaN <= 0 is false).
+inline CLI::Validator finite_number(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& s) -> std::string {
+        const smactl::input::Number v = smactl::input::parse_number(s);
+        if (!v) return smactl::input::number_problem(s, v.error);
+        if (allow_zero ? v.value < 0 : !(v.value > 0)) return "'" + s + (allow_zero ? "' must be >= 0" : "' must be > 0");
+        return {};
+      },
+      allow_zero ? "FINITE >= 0" : "FINITE > 0");
+}
 
 /// A user-caused failure: printed as "smactl: error: ..." with exit code 1.
 struct UserError : std::runtime_error {

@@ -1,3 +1,4 @@
+#include <smactl/common/input.hpp>
 #include <smactl/runtime/fault_daq.hpp>
 
 #include <chrono>
@@ -15,7 +16,7 @@ Fault parse_fault(const std::string& text) {
                                                             {"jump", FaultKind::jump},
                                                             {"stall", FaultKind::stall}};
   const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("--fault '" + text + "': " + why +
+    return std::invalid_argument("--fault '" + input::escape(text) + "': " + why +
                                  " (expected KIND@TICK[xCOUNT][:VALUE], KIND one of read-error, write-error, "
                                  "stuck, jump, stall)");
   };
@@ -29,23 +30,31 @@ Fault parse_fault(const std::string& text) {
       known = true;
     }
   }
-  if (!known) throw bad("unknown kind '" + text.substr(0, at) + "'");
-  const char* p = text.c_str() + at + 1;
-  char* end = nullptr;
-  f.tick = std::strtoll(p, &end, 10);
-  if (end == p || f.tick < 0) throw bad("TICK must be a whole number >= 0");
-  if (*end == 'x') {
-    p = end + 1;
-    f.ticks = std::strtoll(p, &end, 10);
-    if (end == p || f.ticks < 1) throw bad("COUNT must be a whole number >= 1");
+  if (!known) throw bad("unknown kind '" + input::escape(text.substr(0, at)) + "'");
+  // TICK and COUNT up to 2^40 (years of ticks at 1 kHz), so that TICK + COUNT cannot overflow
+  constexpr std::int64_t kMaxTick = std::int64_t{1} << 40;
+  const std::string rest = text.substr(at + 1);
+  const auto colon = rest.find(':');
+  const std::string ticks = rest.substr(0, colon);
+  const auto x = ticks.find('x');
+  if (!input::parse_integer(ticks.substr(0, x), f.tick, 0, kMaxTick)) {
+    throw bad("TICK '" + input::escape(ticks.substr(0, x)) + "' must be a whole number in 0..2^40");
   }
-  if (*end == ':') {
-    p = end + 1;
-    f.value = std::strtod(p, &end);
-    if (end == p) throw bad("VALUE is not a number");
+  if (x != std::string::npos && !input::parse_integer(ticks.substr(x + 1), f.ticks, 1, kMaxTick)) {
+    throw bad("COUNT '" + input::escape(ticks.substr(x + 1)) + "' must be a whole number in 1..2^40");
   }
-  if (*end != '\0') throw bad("unexpected '" + std::string(end) + "'");
+  if (colon != std::string::npos) {
+    const std::string v = rest.substr(colon + 1);
+    const input::Number n = input::parse_number(v);
+    if (!n) throw bad("VALUE " + input::number_problem(v, n.error));
+    f.value = n.value;
+  }
   if ((f.kind == FaultKind::jump || f.kind == FaultKind::stall) && f.value == 0) throw bad("needs :VALUE");
+  // a stall sleeps in the loop's thread: a real stall of a tick or a few, not a hang
+  if (f.kind == FaultKind::stall && !(f.value > 0 && f.value <= kMaxStall_s)) {
+    throw bad("a stall of " + input::escape(rest.substr(colon + 1)) + " s: expected 0 < SECONDS <= " +
+              std::to_string(static_cast<int>(kMaxStall_s)));
+  }
   if (f.kind == FaultKind::stuck) f.ticks = std::numeric_limits<std::int64_t>::max() / 2;
   return f;
 }

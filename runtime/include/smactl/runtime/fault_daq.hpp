@@ -19,8 +19,13 @@ struct Fault {
   std::int64_t ticks = 1;  ///< how many ticks (read/write errors, stall once); stuck: until the end
   double value = 0;        ///< jump: added to output 0 (SI); stall: seconds slept in read()
 };
+/// The longest stall --fault accepts, s.
+inline constexpr double kMaxStall_s = 60;
+
 /// "read-error@50", "write-error@50", "stuck@30", "jump@40:0.005", "stall@20:0.3"
-/// ("@TICK[xCOUNT][:VALUE]"). Throws std::invalid_argument naming the text.
+/// ("KIND@TICK[xCOUNT][:VALUE]"). Throws std::invalid_argument naming the text; refuses (std::invalid_argument, text escaped) TICK or COUNT
+/// that is not a whole number up to 2^40, a VALUE that is not a finite number, and a stall
+/// outside (0, kMaxStall_s].
 Fault parse_fault(const std::string& text);
 
 class FaultInjectingDaq final : public ForwardingDaq {
