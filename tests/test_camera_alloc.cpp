@@ -14,8 +14,9 @@
 // file per tick (open/read/close into the buffer sized by the constructor, parse_pgm). The
 // replayed frames include a jump that loses the markers' windows, so the full-scan path of
 // read() (status rescanned) runs inside the counted span too; the test asserts that it did.
-// What is not covered: PNG replay (libpng allocates per frame; documented in source.hpp),
-// V4L2Source (there is no camera on this machine), and the error paths of read() (they format
+// PNG replay runs the same frames as PNG files through PngDecoder, whose arena gives libpng its
+// memory (so libpng's malloc calls, which the counter does not see, do not reach the heap either).
+// What is not covered: V4L2Source (there is no camera on this machine), and the error paths of read() (they format
 // into the DAQ's fixed message buffer, but the run stops there; not counted here).
 #include <smactl/models/rig.hpp>
 #include <smactl/models/virtual_rig.hpp>
@@ -152,7 +153,8 @@ TEST(CameraAlloc, NoAllocationInTheLoopWithTheSyntheticCamera) {
 // Psi = -1 1/m (corner marker 5 ~29 px away from its window, as in CameraSensor.
 // TracksAMovingFrameAndRescansWhenLost): tracking loses it (once in this run: 1 rescan) and
 // the full scan finds all 16 images.
-TEST(CameraAlloc, NoAllocationInTheLoopReplayingPgmFrames) {
+void replay_without_allocation(bool png) {
+  if (png && !cam::png_supported()) GTEST_SKIP() << "this build has no libpng";
   const md::Rig rig = md::resolve_rig("frame");
   md::VirtualRig vr(rig);
   const rt::RuntimeConfig c = rt::runtime_config(vr);
@@ -172,8 +174,9 @@ TEST(CameraAlloc, NoAllocationInTheLoopReplayingPgmFrames) {
       r.render_curvatures(psi, img);
       img.time_s = k / c.sample_rate_Hz;
       char name[32];
-      std::snprintf(name, sizeof name, "frame_%06d.pgm", k);
-      cam::write_pgm((dir / name).string(), img);
+      std::snprintf(name, sizeof name, "frame_%06d.%s", k, png ? "png" : "pgm");
+      if (png) cam::write_png((dir / name).string(), img);
+      else cam::write_pgm((dir / name).string(), img);
     }
   }
   cam::DirectorySource source(dir.string());
@@ -193,7 +196,7 @@ TEST(CameraAlloc, NoAllocationInTheLoopReplayingPgmFrames) {
   EXPECT_TRUE(sum.completed) << sum.outcome;
   EXPECT_EQ(sum.ticks, static_cast<std::size_t>(ticks));
   EXPECT_EQ(source.position(), static_cast<std::size_t>(ticks));  // every file was read
-  std::cout << "pgm replay: " << sum.ticks << " ticks, " << daq.rescans() << " rescans, "
+  std::cout << (png ? "png" : "pgm") << " replay: " << sum.ticks << " ticks, " << daq.rescans() << " rescans, "
             << g_allocations.load() << " allocations in the loop\n";
   EXPECT_GE(daq.rescans(), 1);  // the jump at frame 100: scan() ran in the counted loop
   expect_measured_curvatures(log, ticks, 0.3);
@@ -206,5 +209,8 @@ TEST(CameraAlloc, NoAllocationInTheLoopReplayingPgmFrames) {
   EXPECT_EQ(g_allocations.load(), 0);
   fs::remove_all(dir);
 }
+
+TEST(CameraAlloc, NoAllocationInTheLoopReplayingPgmFrames) { replay_without_allocation(false); }
+TEST(CameraAlloc, NoAllocationInTheLoopReplayingPngFrames) { replay_without_allocation(true); }
 
 }  // namespace

@@ -75,6 +75,7 @@ DirectorySource::DirectorySource(const std::string& directory) : dir_(directory)
   const GreyImage first = read_image(files_.front());  // throws naming the file
   width_ = first.width;
   height_ = first.height;
+  png_ = std::make_unique<PngDecoder>(width_);
 }
 
 SourceStatus DirectorySource::next(GreyImage& out) {
@@ -84,7 +85,14 @@ SourceStatus DirectorySource::next(GreyImage& out) {
   if (!read_file(path, buffer_, size, error_)) return SourceStatus::error;
   try {
     if (is_png(buffer_.data(), size)) {
-      out = read_image(path);  // libpng allocates
+      if (out.width != width_ || out.height != height_) {
+        error_ = path + ": the output image is not the directory's frame size";
+        return SourceStatus::error;
+      }
+      if (!png_->decode(buffer_.data(), size, out)) {
+        error_ = path + ": " + png_->error();  // the run stops here: allocating the message is fine
+        return SourceStatus::error;
+      }
     } else {
       parse_pgm(buffer_.data(), size, path, out);
     }

@@ -31,6 +31,36 @@ bool png_supported();
 /// what is wrong (magic, header field, maxval, truncated data).
 void parse_pgm(const std::uint8_t* data, std::size_t size, const std::string& source, GreyImage& out);
 
+/// Decodes PNG files held in memory into a GreyImage of their size without touching the heap:
+/// libpng's allocations (its structures, zlib's window, row buffers) come from an arena made
+/// once by the constructor for images up to max_width_px wide, reset before every image.
+/// Any PNG colour type and bit depth is converted to 8-bit grey (palette expanded, alpha
+/// dropped, 16 bits stripped, RGB weighted by libpng's default coefficients). Ancillary chunk
+/// data above 64 kB is refused. For the real-time loop's replay (DirectorySource).
+class PngDecoder {
+ public:
+  explicit PngDecoder(int max_width_px);
+  ~PngDecoder();
+  PngDecoder(const PngDecoder&) = delete;
+  PngDecoder& operator=(const PngDecoder&) = delete;
+  /// Into `out`, which must already have the file's width and height (else an error). false
+  /// with error() set when the data is not a readable PNG of that size or the arena ran out.
+  bool decode(const std::uint8_t* data, std::size_t size, GreyImage& out);
+  const char* error() const { return error_; }
+
+  // for libpng's callbacks
+  void* allocate(std::size_t bytes);
+  void set_error(const char* message);
+
+ private:
+  std::vector<unsigned char> arena_;
+  std::size_t used_ = 0;
+  char error_[256] = {};
+};
+
+/// Width and height from a PNG's IHDR (false when the data does not start like a PNG).
+bool png_size(const std::uint8_t* data, std::size_t size, int& width, int& height);
+
 /// Reads a .pgm or .png file (by its contents: P5/P2 or the PNG signature).
 GreyImage read_image(const std::string& path);
 /// Writes binary PGM (P5) with a time_s comment when the image has one.

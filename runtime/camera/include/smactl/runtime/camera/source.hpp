@@ -1,7 +1,7 @@
 // Where frames come from: a directory of PGM/PNG files (replay and tests), a V4L2 camera
 // (/dev/videoN, 8-bit grey or the Y of YUYV), or the renderer (a simulated camera). A source
 // fills a caller-owned GreyImage of its size; DirectorySource with PGM files, V4L2Source and
-// SyntheticSource do not allocate per frame (PNG decoding in libpng does).
+// SyntheticSource do not allocate per frame, nor does PNG replay (PngDecoder's arena).
 #pragma once
 
 #include <smactl/runtime/camera/geometry.hpp>
@@ -49,6 +49,7 @@ class DirectorySource final : public ImageSource {
   std::string dir_, error_;
   std::vector<std::string> files_;
   std::vector<std::uint8_t> buffer_;  // largest file
+  std::unique_ptr<PngDecoder> png_;   // the first frame's width
   std::size_t next_ = 0;
   int width_ = 0, height_ = 0;
 };
