@@ -72,3 +72,18 @@ target_compile_definitions(smactl_cli_camera_tests PRIVATE SMACTL_BIN="$<TARGET_
   SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(smactl_cli_camera_tests smactl)
 gtest_discover_tests(smactl_cli_camera_tests DISCOVERY_TIMEOUT 60)
+
+# Hostile input: the strict parsers, duplicate YAML keys, bounded files, the sim-remote client and
+# rig-sim against malformed datagrams and a second client, the comedi conversion checks; and the
+# seeded fuzz runs of every parser (test_fuzz.cpp, a few seconds each). Loopback UDP only.
+add_executable(smactl_input_tests test_input.cpp test_fuzz.cpp)
+target_link_libraries(smactl_input_tests PRIVATE smactl::runtime_core smactl::runtime_sim smactl::runtime_comedi
+  GTest::gtest_main)
+target_compile_definitions(smactl_input_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(smactl_input_tests DISCOVERY_TIMEOUT 60)
+add_executable(smactl_input_cli_tests test_cli_input.cpp)
+target_compile_definitions(smactl_input_cli_tests PRIVATE SMACTL_BIN="$<TARGET_FILE:smactl>"
+  SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(smactl_input_cli_tests PRIVATE GTest::gtest_main)
+add_dependencies(smactl_input_cli_tests smactl)
+gtest_discover_tests(smactl_input_cli_tests DISCOVERY_TIMEOUT 60)
