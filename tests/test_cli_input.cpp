@@ -11,6 +11,7 @@ namespace {
 using smactl::cli_test::CliTest;
 using smactl::cli_test::read_text;
 using smactl::cli_test::write_text;
+namespace fs = std::filesystem;
 
 const char* kSchedule =
     "# format: smactl-schedule/1\n# rig: mass\n# sample_rate_Hz: "
