@@ -71,7 +71,8 @@ nlohmann::ordered_json summary_json(const tr::RunSummary& s) {
   j["skip_s"] = s.skip_s;
   j["duration_s"] = s.duration_s;
   for (std::size_t i = 0; i < s.outputs.size(); ++i) {
-    j["outputs"][s.outputs[i]] = {{"rms", s.rms[i]}, {"max_abs", s.max_abs[i]}};
+    j["outputs"][s.outputs[i]] = {
+        {"rms", s.rms[i]}, {"max_abs", s.max_abs[i]}, {"error", s.definitions[i]}};
   }
   j["max_current_A"] = s.max_current_A;
   j["max_temperature_C"] = number_or_null(s.max_temperature_C);

@@ -16,6 +16,7 @@
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/runtime/sim_daq.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -136,8 +137,10 @@ void run_run(const RunOptions& o) {
   RunCamera camera;
   if (!o.camera.empty()) camera = open_run_camera(o, rig);
   rt::ScheduleData data;
+  tr::Schedule schedule;
   try {
-    data = rt::schedule_data(tr::read_schedule_file(o.schedule), cfg);
+    schedule = tr::read_schedule_file(o.schedule);
+    data = rt::schedule_data(schedule, cfg);
     rt::ScheduleData check = data;
     rt::validate_schedule(cfg, check);
   } catch (const tr::CsvError& e) {
@@ -197,10 +200,13 @@ void run_run(const RunOptions& o) {
   {
     std::unique_ptr<rt::CsvLogSink> sink;
     try {
-      auto meta = rt::run_log_metadata(rig, o.schedule);
+      auto meta = rt::run_log_metadata(rig, o.schedule, schedule);
       if (!o.camera.empty()) meta.emplace_back("camera", o.camera + " (meas_curvatureN_per_m from the camera)");
       sink = std::make_unique<rt::CsvLogSink>(o.output, meta);
     } catch (const std::runtime_error& e) {
+      daq.close();
+      throw UserError(e.what());
+    } catch (const std::invalid_argument& e) {
       daq.close();
       throw UserError(e.what());
     }
@@ -219,7 +225,30 @@ void run_run(const RunOptions& o) {
     if (!sink->ok()) throw UserError(o.output + ": writing the run log failed");
   }
   for (const std::string& w : s.warnings) std::cerr << "smactl run: warning: " << w << "\n";
+  // the log's tracking error as `simulate` and `report` state it (trajectories/tracking.hpp),
+  // from the file just written, not the loop's running sums (those include the preparation)
+  s.tracking.clear();
+  std::vector<std::string> definitions;
+  // (a schedule without a reference for every output leaves NaN in the log's ref_ columns,
+  // which the CSV reader refuses: such a run has no tracking error to state)
+  if (s.log_rows > s.log_rows_lost && schedule.ref_columns.size() == cfg.outputs.size()) {
+    try {
+      const tr::CsvTable log = tr::read_csv_file(o.output);
+      const double prep_s = tr::preparation_of(log.metadata, o.output);
+      for (const rt::OutputConfig& out : cfg.outputs) {
+        const tr::TrackingError e =
+            tr::tracking_error_after(log.columns, log.rows, out.name + "_" + out.file_unit, prep_s);
+        if (e.samples == 0) continue;
+        s.tracking.push_back({out.name + "_" + out.file_unit, e.rms, e.max_abs, e.samples});
+        definitions.push_back(e.definition());
+      }
+    } catch (const std::exception& e) {
+      throw UserError(o.output + ": reading the run log back for its tracking error: " + e.what());
+    }
+  }
   nlohmann::ordered_json j = summary_json(s, o, rig.name);
+  for (std::size_t i = 0; i < s.tracking.size(); ++i)
+    j["tracking"][s.tracking[i].output]["error"] = definitions[i];
   if (camera_daq) j["camera_rescans"] = camera_daq->rescans();
   if (o.json) {
     std::cout << j.dump() << "\n";
@@ -230,7 +259,8 @@ void run_run(const RunOptions& o) {
       std::cout << "  curvatures from camera " << o.camera << " (" << camera_daq->rescans() << " full rescans)\n";
     }
     for (const rt::TrackingSummary& t : s.tracking) {
-      std::cout << "  tracking error " << t.output << " (measured): RMS " << t.rms << ", max " << t.max_abs << "\n";
+      std::cout << "  tracking error " << t.output << ": RMS " << t.rms << ", max " << t.max_abs
+                << " of " << j["tracking"][t.output]["error"].get<std::string>() << "\n";
     }
     std::cout << "  saturated " << s.saturated_s << " s; lateness p50 " << s.late_p50_us << " us, p99 "
               << s.late_p99_us << " us, max " << s.late_max_us << " us; overruns " << s.overruns << "\n";

@@ -115,13 +115,18 @@ void run_simulate(const SimulateOptions& o) {
     const md::CurrentSeries currents = read_currents(in, vr);
     log = md::simulate_open_loop(vr, currents);
     meta["input"] = o.input;
+    meta["preparation_s"] = "0";  // currents, no reference: nothing to prepare for
   } else {
     const runtime::ControllerMode mode = runtime::parse_controller_mode(o.controller);
     const tr::Schedule s = tr::read_schedule_file(o.schedule);
     if (auto it = s.metadata.find("rig"); it != s.metadata.end() && it->second != rig.name) {
       throw UserError(o.schedule + ": the schedule was made for rig '" + it->second + "', not '" + rig.name + "'");
     }
-    if (auto it = s.metadata.find("preparation_s"); it != s.metadata.end()) preparation_s = std::stod(it->second);
+    try {
+      preparation_s = tr::preparation_of(s.metadata, o.schedule);
+    } catch (const std::invalid_argument& e) {
+      throw UserError(e.what());
+    }
     // the runtime's own loop on the sim backend in simulated time: exactly what
     // `smactl run --daq sim` executes, so the two logs are identical (tests/test_cli_run.cpp)
     runtime::RuntimeConfig cfg = runtime::runtime_config(vr);
@@ -134,7 +139,7 @@ void run_simulate(const SimulateOptions& o) {
       runtime::SimDaq daq(vr);
       daq.open();
       runtime::SimulatedClock clock;
-      runtime::CsvLogSink csv(o.output, runtime::run_log_metadata(rig, o.schedule));
+      runtime::CsvLogSink csv(o.output, runtime::run_log_metadata(rig, o.schedule, s));
       runtime::TeeLogSink tee(csv, mem);
       summary = runtime::run(cfg, std::move(data), daq, clock, tee);
       daq.close();
@@ -186,13 +191,18 @@ void run_simulate(const SimulateOptions& o) {
     j["events"] = run_events;
   }
   if (!tracked_outputs.empty()) {
-    // tracking error of the true output against the reference, after the preparation segment
+    // the log's tracking error (trajectories/tracking.hpp), as `run` and `report` state it
     j["controller"] = o.controller;
     j["preparation_s"] = preparation_s;
     for (const std::string& out : tracked_outputs) {
       // an open loop's schedule may have no reference for an output: no tracking error to give
       const runtime::TrackingError e = runtime::tracking_error_after(log, out, preparation_s);
-      if (e.samples > 0) j["tracking"][out] = {{"rms", e.rms}, {"max_abs", e.max_abs}};
+      if (e.samples > 0) {
+        j["tracking"][out] = {{"rms", e.rms},
+                              {"max_abs", e.max_abs},
+                              {"samples", e.samples},
+                              {"error", e.definition()}};
+      }
     }
   }
   if (o.json) {
@@ -207,8 +217,9 @@ void run_simulate(const SimulateOptions& o) {
   }
   if (j.contains("tracking")) {
     for (const auto& [k, v] : j["tracking"].items()) {
-      std::cout << "  tracking error " << k << " (" << o.controller << ", after " << preparation_s
-                << " s preparation): RMS " << v["rms"].get<double>() << ", max " << v["max_abs"].get<double>() << "\n";
+      std::cout << "  tracking error " << k << " (" << o.controller << "): RMS "
+                << v["rms"].get<double>() << ", max " << v["max_abs"].get<double>() << " of "
+                << v["error"].get<std::string>() << "\n";
     }
   }
   for (const auto& [k, v] : j["wires"].items()) {

@@ -13,7 +13,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #ifndef SMACTL_RUN_BIN
@@ -160,6 +162,65 @@ TEST_F(CliRun, RunOnSimInSimulatedTimeGivesTheSameLogAsSimulate) {
   EXPECT_EQ(data_rows(a), data_rows(sched));
   EXPECT_GT(data_rows(a), 80u);  // preparation + 4 s at 20 Hz
   EXPECT_CONTAINS(a, "# daq: sim\n# clock: simulated\n");
+}
+
+TEST_F(CliRun, RunSimulateAndReportStateOneTrackingErrorOfTheSameLog) {
+  // a schedule whose first second is a preparation: the reference there is far from the rig, so
+  // leaving it in or out, or comparing with meas_ instead of true_, moves the RMS
+  std::string text =
+      "# format: smactl-schedule/1\n# rig: mass\n# sample_rate_Hz: 20\n# preparation_s: 1\n"
+      "time_s,ref_q_mm,current_wire_A\n";
+  for (int k = 0; k < 60; ++k) {
+    const double t = k / 20.0;
+    char line[96];
+    std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", t, t < 1 ? 6.0 : 8.0 - 0.1 * (t - 1),
+                  t < 1 ? 0.0 : 0.3);
+    text += line;
+  }
+  write_text(path("s.csv"), text);
+  const auto run = smactl("run --rig mass --schedule " + qpath("s.csv") + " --daq sim -o " +
+                          qpath("run.csv") + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto sim = smactl("simulate --rig mass --schedule " + qpath("s.csv") + " -o " +
+                          qpath("sim.csv") + " --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const auto rep =
+      smactl("report " + qpath("run.csv") + " -o " + qpath("rep") + " --no-plots --json");
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  EXPECT_CONTAINS(read_text(path("run.csv")), "\n# preparation_s: 1\n");
+  EXPECT_CONTAINS(read_text(path("sim.csv")), "\n# preparation_s: 1\n");
+
+  // the definition, computed here from the log: ref - true after the first second
+  const tr::CsvTable log = tr::read_csv_file(path("run.csv").string());
+  const std::size_t t = log.require("time_s"), r = log.require("ref_q_mm"),
+                    y = log.require("true_q_mm");
+  double sq = 0, mx = 0;
+  int n = 0;
+  for (const auto& row : log.rows) {
+    if (row[t] < 1 - 1e-9) continue;
+    sq += (row[r] - row[y]) * (row[r] - row[y]);
+    mx = std::max(mx, std::abs(row[r] - row[y]));
+    ++n;
+  }
+  ASSERT_EQ(n, 40);
+  const double rms = std::sqrt(sq / n);
+  const auto jr = nlohmann::json::parse(run.out)["tracking"]["q_mm"];
+  const auto js = nlohmann::json::parse(sim.out)["tracking"]["q_mm"];
+  const auto jp = nlohmann::json::parse(rep.out)["runs"][0]["outputs"]["q_mm"];
+  EXPECT_NEAR(jr["rms"].get<double>(), rms, 1e-12 * rms) << run.out;
+  EXPECT_NEAR(js["rms"].get<double>(), rms, 1e-12 * rms) << sim.out;
+  EXPECT_NEAR(jp["rms"].get<double>(), rms, 1e-12 * rms) << rep.out;
+  EXPECT_NEAR(jr["max_abs"].get<double>(), mx, 1e-12);
+  EXPECT_NEAR(jp["max_abs"].get<double>(), mx, 1e-12);
+  // each output names it
+  for (const auto& j : {jr, js, jp}) {
+    ASSERT_TRUE(j.contains("error")) << j.dump();
+    EXPECT_EQ(j["error"].get<std::string>(),
+              "ref_q_mm - true_q_mm after the first 1 s (the preparation)");
+  }
+  const auto text_run =
+      smactl("run --rig mass --schedule " + qpath("s.csv") + " --daq sim -o " + qpath("run2.csv"));
+  EXPECT_CONTAINS(text_run.out, "ref_q_mm - true_q_mm after the first 1 s");
 }
 
 TEST_F(CliRun, SimRemoteAt20HzCompletesAndMatchesTheInProcessPlant) {

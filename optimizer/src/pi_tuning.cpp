@@ -1,4 +1,5 @@
 #include <smactl/optimizer/pi_tuning.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <smactl/models/plant.hpp>
 #include <smactl/models/virtual_rig.hpp>
@@ -23,13 +24,7 @@ namespace rt = smactl::runtime;
 namespace tr = smactl::trajectories;
 
 double preparation_of(const tr::Schedule& s) {
-  const auto it = s.metadata.find("preparation_s");
-  if (it == s.metadata.end()) return 0.0;
-  try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    throw std::invalid_argument(s.source + ": preparation_s '" + it->second + "' is not a number");
-  }
+  return tr::preparation_of(s.metadata, s.source);
 }
 
 /// Constraint value <= 0 when the margin holds: log(min) - log(gm), scaled phase shortfall.

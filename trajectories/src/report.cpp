@@ -1,5 +1,6 @@
 #include <smactl/trajectories/plot.hpp>
 #include <smactl/trajectories/report.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -99,14 +100,16 @@ RunSummary summarize_run(const CsvTable& log, double skip_s, const std::optional
   }
   if (log.rows.empty()) throw CsvError(log.source + ": the run log has no rows");
   if (skip_s < 0) {
-    skip_s = 0;
-    for (const char* key : {"preparation_s", "skip_s"}) {
-      const auto it = log.metadata.find(key);
-      if (it == log.metadata.end()) continue;
+    try {
+      skip_s = preparation_of(log.metadata, log.source);
+    } catch (const std::invalid_argument& e) {
+      throw CsvError(e.what());
+    }
+    if (const auto it = log.metadata.find("skip_s"); it != log.metadata.end()) {  // smactl demo's
       try {
         skip_s = std::stod(it->second);
       } catch (const std::exception&) {
-        throw CsvError(log.source + ": metadata '" + key + "': '" + it->second +
+        throw CsvError(log.source + ": metadata 'skip_s': '" + it->second +
                        "' is not a number of seconds");
       }
     }
@@ -115,22 +118,15 @@ RunSummary summarize_run(const CsvTable& log, double skip_s, const std::optional
   const double t0 = log.rows.front()[time];
   s.duration_s = log.rows.back()[time] - t0;
   for (const OutputPair& p : pairs) {
-    double sum = 0, worst = 0;
-    std::size_t n = 0;
-    for (const auto& row : log.rows) {
-      if (row[time] < t0 + skip_s - 1e-9) continue;
-      const double e = row[p.ref] - row[p.actual];
-      sum += e * e;
-      worst = std::max(worst, std::abs(e));
-      ++n;
-    }
-    if (n == 0) {
-      throw CsvError(log.source + ": no rows after the skipped " + fixed(skip_s, 3) +
-                     " s (the run lasts " + fixed(s.duration_s, 3) + " s)");
+    const TrackingError e = tracking_error_after(log.columns, log.rows, p.name, skip_s);
+    if (e.samples == 0) {
+      throw CsvError(log.source + ": no rows with a reference after the skipped " +
+                     fixed(skip_s, 3) + " s (the run lasts " + fixed(s.duration_s, 3) + " s)");
     }
     s.outputs.push_back(p.name);
-    s.rms.push_back(std::sqrt(sum / static_cast<double>(n)));
-    s.max_abs.push_back(worst);
+    s.rms.push_back(e.rms);
+    s.max_abs.push_back(e.max_abs);
+    s.definitions.push_back(e.definition());
   }
   for (std::size_t j : columns_like(log, "current_", "_A")) {
     for (const auto& row : log.rows) s.max_current_A = std::max(s.max_current_A, std::abs(row[j]));

@@ -62,21 +62,7 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
 
 TrackingError tracking_error_after(const models::RunLog& log, const std::string& output_column,
                                    double preparation_s) {
-  TrackingError out;
-  if (log.rows.empty()) return out;
-  const std::size_t t_col = log.column("time_s");
-  const std::size_t r = log.column("ref_" + output_column), y = log.column("true_" + output_column);
-  double sq = 0;
-  for (const std::vector<double>& row : log.rows) {
-    if (row[t_col] - log.rows.front()[t_col] < preparation_s - 1e-9) continue;
-    if (std::isnan(row[r])) continue;
-    const double e = row[r] - row[y];
-    sq += e * e;
-    out.max_abs = std::max(out.max_abs, std::abs(e));
-    ++out.samples;
-  }
-  if (out.samples > 0) out.rms = std::sqrt(sq / static_cast<double>(out.samples));
-  return out;
+  return trajectories::tracking_error_after(log.columns, log.rows, output_column, preparation_s);
 }
 
 double tracking_rms_after(const models::RunLog& log, const std::vector<models::OutputInfo>& outputs,

@@ -1,5 +1,6 @@
 #include <smactl/runtime/rig_config.hpp>
 #include <smactl/trajectories/csv.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <cmath>
 
@@ -179,15 +180,21 @@ ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig&
   return d;
 }
 
-std::vector<std::pair<std::string, std::string>> run_log_metadata(const models::Rig& rig,
-                                                                  const std::string& schedule_path) {
+std::vector<std::pair<std::string, std::string>> run_log_metadata(
+    const models::Rig& rig, const std::string& schedule_path,
+    const trajectories::Schedule& schedule) {
+  const double preparation_s = trajectories::preparation_of(schedule.metadata, schedule_path);
+  const auto method = schedule.metadata.find("method");
   return {{"format", "smactl-runlog/1"},
           {"rig", rig.name},
           {"rig_type", models::to_string(rig.type)},
           {"material", rig.material.name},
           {"sample_rate_Hz", trajectories::format_number(rig.sample_rate_Hz)},
-          {"mismatch", rig.mismatch.any() ? "yes (seed " + std::to_string(rig.mismatch.seed) + ")" : "none"},
-          {"schedule", schedule_path}};
+          {"mismatch",
+           rig.mismatch.any() ? "yes (seed " + std::to_string(rig.mismatch.seed) + ")" : "none"},
+          {"schedule", schedule_path},
+          {"schedule_method", method == schedule.metadata.end() ? "(not stated)" : method->second},
+          {"preparation_s", trajectories::format_number(preparation_s)}};
 }
 
 }  // namespace smactl::runtime

@@ -22,7 +22,10 @@ struct RunSummary {
   std::string source;                ///< the log file
   std::vector<std::string> outputs;  ///< reference columns without "ref_", e.g. q_mm
   std::string compared_with;         ///< "true" (simulated plant's truth) or "meas" (sensors)
-  std::vector<double> rms, max_abs;  ///< per output, file units, after skip_s
+  std::vector<double> rms,
+      max_abs;  ///< per output, file units, after skip_s (trajectories/tracking.hpp)
+  std::vector<std::string>
+      definitions;  ///< per output: "ref_q_mm - true_q_mm after the first 12 s ..."
   double skip_s = 0;                 ///< leading time left out of the statistics
   double duration_s = 0;
   double max_current_A = 0;          ///< max |current_*_A| over the whole run

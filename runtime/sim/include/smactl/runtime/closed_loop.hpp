@@ -9,6 +9,7 @@
 #include <smactl/runtime/loop.hpp>
 #include <smactl/runtime/pi.hpp>
 #include <smactl/trajectories/schedule.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <cstddef>
 #include <string>
@@ -31,12 +32,10 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
                               ControllerMode mode, const std::vector<PiConfig>& gains = {},
                               PiReference pi_reference = PiReference::automatic);
 
-/// ref - true of one output of a run log (columns ref_<output_column>, true_<output_column>, file
-/// units) after its first `preparation_s` seconds; rows without a reference (NaN) are left out.
-struct TrackingError {
-  double rms = 0, max_abs = 0;
-  std::size_t samples = 0;  ///< 0: the output has no reference after the preparation
-};
+/// The tracking error of one output of a run log (trajectories/tracking.hpp: ref - true where the
+/// log has the plant's truth, else ref - meas, after its first `preparation_s` seconds; rows
+/// without a reference left out). `output_column` is "q_mm".
+using TrackingError = trajectories::TrackingError;
 TrackingError tracking_error_after(const models::RunLog& log, const std::string& output_column,
                                    double preparation_s);
 

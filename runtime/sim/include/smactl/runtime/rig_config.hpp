@@ -25,8 +25,11 @@ RuntimeConfig runtime_config(const models::VirtualRig& rig);
 ScheduleData schedule_data(const trajectories::Schedule& s, const RuntimeConfig& cfg);
 
 /// The metadata lines `smactl run` and `smactl simulate --schedule` both write (identical by
-/// construction for the same rig and schedule path).
-std::vector<std::pair<std::string, std::string>> run_log_metadata(const models::Rig& rig,
-                                                                  const std::string& schedule_path);
+/// construction for the same rig and schedule), with the schedule's `preparation_s` (0 when it
+/// states none): the leading seconds the tracking error leaves out (trajectories/tracking.hpp).
+/// Throws std::invalid_argument naming the schedule when its preparation_s is not a number.
+std::vector<std::pair<std::string, std::string>> run_log_metadata(
+    const models::Rig& rig, const std::string& schedule_path,
+    const trajectories::Schedule& schedule);
 
 }  // namespace smactl::runtime
