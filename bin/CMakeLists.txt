@@ -1,4 +1,4 @@
-add_executable(smactl main.cpp cmd_tune.cpp cmd_model.cpp cmd_material.cpp cmd_simulate.cpp cmd_schedule.cpp cmd_trajectory.cpp cmd_identify.cpp
+add_executable(smactl main.cpp cmd_tune.cpp cmd_model.cpp cmd_material.cpp cmd_rig.cpp cmd_simulate.cpp cmd_schedule.cpp cmd_trajectory.cpp cmd_identify.cpp
   cmd_report.cpp cmd_demo.cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_identify_thermal.cpp)
   target_sources(smactl PRIVATE cmd_identify_thermal.cpp)

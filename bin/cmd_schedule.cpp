@@ -1,6 +1,7 @@
 #include "commands.hpp"
 
 #include <smactl/models/plant.hpp>
+#include <smactl/models/reachability.hpp>
 #include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/optimizer/ipopt_schedule.hpp>
 #include <smactl/trajectories/csv.hpp>
@@ -14,6 +15,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <utility>
 
 namespace smactl::cli {
 
@@ -45,6 +47,41 @@ op::DesiredMotion desired_motion_for(const md::Rig& rig, const tr::Trajectory& t
   } catch (const std::invalid_argument& e) {
     throw UserError(e.what());
   }
+}
+
+std::string short_number(double v) {
+  std::ostringstream os;
+  os << std::setprecision(6) << v;
+  return os.str();
+}
+
+/// One word for what the Ipopt schedule's search did, and what it means.
+std::pair<std::string, std::string> ipopt_outcome(const op::IpoptResult& ip) {
+  if (ip.ipopt_status.rfind("Not_Run", 0) == 0) {
+    return {"skipped",
+            "the thesis open loop already tracks within the sensor's resolution: no solve needed"};
+  }
+  if (!ip.feasible)
+    return {"infeasible", "no schedule found keeps every limit; the best one is written"};
+  if (ip.converged)
+    return {"converged", "the hysteresis branches agreed and Ipopt's last solve succeeded"};
+  return {"unconverged",
+          "the outer iterations ended before the hysteresis branches agreed (or Ipopt's last "
+          "solve did not succeed); the best schedule found is written"};
+}
+
+/// The reference's reach on the rig (models/reachability.hpp): per output the rest state, the far
+/// end within the limits and the time spans no schedule can follow.
+struct ReachReport {
+  md::RigReach reach;
+  std::vector<md::UnreachableSpan> spans;
+};
+
+ReachReport reach_report(const md::Rig& rig, const op::DesiredMotion& motion) {
+  ReachReport r;
+  r.reach = md::rig_reach(rig);
+  r.spans = md::unreachable_spans_si(r.reach, motion.time_s, motion.outputs_si);
+  return r;
 }
 
 void run_schedule_cmd(const ScheduleOptions& o) {
@@ -151,6 +188,18 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   }
   tr::Schedule s = r.schedule;
   s.metadata["trajectory"] = o.trajectory;
+  const ReachReport reach = reach_report(rig, motion);
+  for (const md::OutputReach& out : reach.reach.outputs) {
+    if (!reach.reach.computed) break;
+    std::string text;
+    for (const md::UnreachableSpan& sp : reach.spans) {
+      if (sp.column == out.column) text += (text.empty() ? "" : "; ") + sp.text();
+    }
+    s.metadata["unreachable_" + out.column] = text.empty() ? "none (trajectory time; within [" +
+                                                                 tr::format_number(out.lo) + ", " +
+                                                                 tr::format_number(out.hi) + "])"
+                                                           : "trajectory time " + text;
+  }
   if (o.fold_mismatch) s.metadata["model"] = "the rig's true plant: its mismatch folded in (--fold-mismatch, a study)";
   std::ofstream out(o.output);
   if (!out) throw UserError(o.output + ": cannot write schedule file");
@@ -170,45 +219,80 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   j["clamped_samples"] = r.clamped_samples;
   j["wrong_wire_retries"] = r.wrong_wire_retries;
   j["zeroed_samples"] = r.zeroed_samples;
+  {
+    nlohmann::ordered_json jr;
+    jr["checked"] = reach.reach.computed;
+    if (!reach.reach.note.empty()) jr["note"] = reach.reach.note;
+    for (const md::OutputReach& out : reach.reach.outputs) {
+      if (!reach.reach.computed) break;
+      jr["outputs"][out.column] = {{"rest", out.rest}, {"range", {out.lo, out.hi}}};
+      if (!out.hot_state.empty()) {
+        jr["outputs"][out.column]["hot"] = out.hot;
+        jr["outputs"][out.column]["hot_state"] = out.hot_state;
+      }
+    }
+    jr["unreachable"] = nlohmann::ordered_json::array();
+    for (const md::UnreachableSpan& sp : reach.spans) {
+      static const char* kinds[] = {"past_rest", "past_hot", "outside_range",
+                                    "faster_than_cooling"};
+      jr["unreachable"].push_back({{"output", sp.column},
+                                   {"kind", kinds[sp.kind]},
+                                   {"from_s", sp.from_s},
+                                   {"to_s", sp.to_s},
+                                   {"worst", sp.worst},
+                                   {"limit", sp.limit},
+                                   {"text", sp.text()}});
+    }
+    j["reachability"] = jr;
+  }
   if (ipopt) {
-    j["ipopt"] = {{"status", ip.ipopt_status},
-                  {"feasible", ip.feasible},
-                  {"converged", ip.converged},
-                  {"outer_iterations", ip.outer_iterations},
-                  {"one_step_outer_iterations", ip.one_step_outer_iterations},
-                  {"iterations", ip.ipopt_iterations},
-                  {"linear_solver", ip.linear_solver},
-                  {"wall_s", ip.wall_s},
-                  {"predicted_rms", ip.predicted_rms},
-                  {"predicted_max_abs", ip.predicted_max_abs},
-                  {"inverse_model_rms", ip.inverse_rms},
-                  // the NLP's own (quasi-static, frozen-branch) prediction of its accepted solve
-                  {"nlp_model_rms", std::isfinite(ip.nlp_model_rms) ? nlohmann::ordered_json(ip.nlp_model_rms) : nlohmann::ordered_json(nullptr)},
-                  {"nlp_model_max_abs", std::isfinite(ip.nlp_model_max_abs) ? nlohmann::ordered_json(ip.nlp_model_max_abs) : nlohmann::ordered_json(nullptr)},
-                  {"active", {{"current_max", ip.active_current_max},
-                              {"current_zero", ip.active_current_zero},
-                              {"temperature_max", ip.active_temperature},
-                              {"heating_rate", ip.active_rate}}},
-                  {"limits", {{"max_current_A", ip.limits.max_current_A},
-                              {"max_temperature_C", ip.limits.max_temperature_C},
-                              {"max_heating_rate_K_per_s", ip.limits.max_heating_rate_K_per_s},
-                              {"max_sustained_current_A", std::isfinite(ip.limits.max_sustained_current_A)
-                                                              ? nlohmann::ordered_json(ip.limits.max_sustained_current_A)
-                                                              : nlohmann::ordered_json(nullptr)},
-                              {"sustained_window_s", std::isfinite(ip.limits.max_sustained_current_A)
-                                                         ? nlohmann::ordered_json(ip.limits.sustained_window_s)
-                                                         : nlohmann::ordered_json(nullptr)}}},
-                  {"max_temperature_C", ip.max_temperature_C},
-                  {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
-                  {"max_sustained_current_A", ip.max_sustained_current_A},
-                  {"sustained_samples", ip.active_sustained},
-                  {"pi_reference", {{"advised", ip.pi_reference},
-                                    {"model_ol_pi_rms_planned", ip.closed_loop_rms_planned},
-                                    {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}},
-                  {"kept_warm_start", ip.kept_warm_start},
-                  {"started_from_closed_loop", ip.started_from_closed_loop},
-                  {"closed_loop_start_rms", ip.closed_loop_start_rms},
-                  {"model_ol_pi_rms_warm_start", ip.closed_loop_rms_warm_start}};
+    j["ipopt"] = {
+        {"outcome", ipopt_outcome(ip).first},
+        {"status", ip.ipopt_status},
+        {"feasible", ip.feasible},
+        {"converged", ip.converged},
+        {"outer_iterations", ip.outer_iterations},
+        {"one_step_outer_iterations", ip.one_step_outer_iterations},
+        {"iterations", ip.ipopt_iterations},
+        {"linear_solver", ip.linear_solver},
+        {"wall_s", ip.wall_s},
+        {"predicted_rms", ip.predicted_rms},
+        {"predicted_max_abs", ip.predicted_max_abs},
+        {"inverse_model_rms", ip.inverse_rms},
+        // the NLP's own (quasi-static, frozen-branch) prediction of its accepted solve
+        {"nlp_model_rms", std::isfinite(ip.nlp_model_rms) ? nlohmann::ordered_json(ip.nlp_model_rms)
+                                                          : nlohmann::ordered_json(nullptr)},
+        {"nlp_model_max_abs", std::isfinite(ip.nlp_model_max_abs)
+                                  ? nlohmann::ordered_json(ip.nlp_model_max_abs)
+                                  : nlohmann::ordered_json(nullptr)},
+        {"active",
+         {{"current_max", ip.active_current_max},
+          {"current_zero", ip.active_current_zero},
+          {"temperature_max", ip.active_temperature},
+          {"heating_rate", ip.active_rate}}},
+        {"limits",
+         {{"max_current_A", ip.limits.max_current_A},
+          {"max_temperature_C", ip.limits.max_temperature_C},
+          {"max_heating_rate_K_per_s", ip.limits.max_heating_rate_K_per_s},
+          {"max_sustained_current_A",
+           std::isfinite(ip.limits.max_sustained_current_A)
+               ? nlohmann::ordered_json(ip.limits.max_sustained_current_A)
+               : nlohmann::ordered_json(nullptr)},
+          {"sustained_window_s", std::isfinite(ip.limits.max_sustained_current_A)
+                                     ? nlohmann::ordered_json(ip.limits.sustained_window_s)
+                                     : nlohmann::ordered_json(nullptr)}}},
+        {"max_temperature_C", ip.max_temperature_C},
+        {"max_heating_rate_K_per_s", ip.max_heating_rate_K_per_s},
+        {"max_sustained_current_A", ip.max_sustained_current_A},
+        {"sustained_samples", ip.active_sustained},
+        {"pi_reference",
+         {{"advised", ip.pi_reference},
+          {"model_ol_pi_rms_planned", ip.closed_loop_rms_planned},
+          {"model_ol_pi_rms_desired", ip.closed_loop_rms_desired}}},
+        {"kept_warm_start", ip.kept_warm_start},
+        {"started_from_closed_loop", ip.started_from_closed_loop},
+        {"closed_loop_start_rms", ip.closed_loop_start_rms},
+        {"model_ol_pi_rms_warm_start", ip.closed_loop_rms_warm_start}};
   }
   for (std::size_t i = 0; i < s.ref_columns.size(); ++i) {
     double sq = 0, mx = 0;
@@ -232,18 +316,42 @@ void run_schedule_cmd(const ScheduleOptions& o) {
     return;
   }
   std::cout << "schedule: " << j["method"].get<std::string>() << " for rig '" << rig.name << "', "
-            << s.rows() << " samples (" << r.preparation_s << " s preparation) -> " << o.output << "\n";
+            << s.rows() << " samples ("
+            << (r.preparation_s > 0
+                    ? short_number(r.preparation_s) + " s preparation: " +
+                          short_number(o.preparation_s) + " s move from rest, " +
+                          short_number(r.preparation_s - o.preparation_s) + " s hold"
+                    : std::string("no preparation"))
+            << ") -> " << o.output << "\n";
   for (const auto& [k, v] : j["model_tracking"].items()) {
     std::cout << "  model prediction vs reference " << k << ": RMS " << v["rms"].get<double>() << ", max "
               << v["max_abs"].get<double>() << "\n";
   }
   for (const auto& [k, v] : j["max_current_A"].items()) std::cout << "  max |current_" << k << "_A|: " << v.get<double>() << "\n";
+  if (!reach.reach.computed) std::cout << "  reach: " << reach.reach.note << "\n";
+  for (const md::OutputReach& out : reach.reach.outputs) {
+    if (!reach.reach.computed) break;
+    std::size_t n = 0;
+    for (const md::UnreachableSpan& sp : reach.spans) n += sp.column == out.column;
+    std::cout << "  reach of " << out.column << ": [" << out.lo << ", " << out.hi << "] (rest "
+              << out.rest << ")"
+              << (n ? ": the reference leaves it or outruns cooling in " + std::to_string(n) +
+                          " span(s) (trajectory time):"
+                    : ": the reference stays within it")
+              << "\n";
+    for (const md::UnreachableSpan& sp : reach.spans) {
+      if (sp.column == out.column) std::cout << "    UNREACHABLE " << sp.text() << "\n";
+    }
+  }
+  if (reach.reach.computed && !reach.reach.note.empty())
+    std::cout << "  reach: " << reach.reach.note << "\n";
   if (ipopt) {
-    if (!ip.feasible) std::cout << "  WARNING: no schedule found that keeps every limit; the best one is written, marked feasible: NO\n";
-    std::cout << "  ipopt: " << ip.ipopt_status << (ip.converged ? " (converged)" : " (NOT converged: best schedule found)")
-              << ", " << ip.outer_iterations << " outer / " << ip.ipopt_iterations << " Ipopt iterations ("
-              << ip.linear_solver << "), "
-              << ip.wall_s << " s; predicted RMS " << ip.predicted_rms << " (thesis open loop " << ip.inverse_rms
+    const auto [word, meaning] = ipopt_outcome(ip);
+    std::cout << "  ipopt: " << word << ": " << meaning << " (last Ipopt status " << ip.ipopt_status
+              << ")\n";
+    std::cout << "  ipopt: " << ip.outer_iterations << " outer / " << ip.ipopt_iterations
+              << " Ipopt iterations (" << ip.linear_solver << "), " << ip.wall_s
+              << " s; predicted RMS " << ip.predicted_rms << " (thesis open loop " << ip.inverse_rms
               << "), max " << ip.predicted_max_abs << "\n";
     std::cout << "  PI reference advised: " << ip.pi_reference << " (ol+pi on the model rig: RMS "
               << ip.closed_loop_rms_planned << " following the plan, " << ip.closed_loop_rms_desired
@@ -313,8 +421,13 @@ void add_schedule_commands(CLI::App& app) {
   s->add_flag("--quasi-static", o->quasi_static, "Leave out the temperature rate (eq. 3.10)");
   s->add_flag("--no-interpolation", o->no_interpolation,
               "Use the pure elastic rate inside the loop instead of the interpolation 2.65");
-  s->add_option("--preparation-s", o->preparation_s,
-                "Duration of the move from rest to the trajectory's start (0: none)")
+  const double hold_s = op::InverseOptions{}.preparation_hold_s;
+  s->add_option(
+       "--preparation-s", o->preparation_s,
+       "Duration of the move from rest to the trajectory's start; a " + tr::format_number(hold_s) +
+           " s hold at the start value follows it, so the schedule's preparation_s is this + " +
+           tr::format_number(hold_s) +
+           " s (0: no preparation; none either when the trajectory starts at rest)")
       ->capture_default_str();
   s->add_flag("--json", o->json, "Print a one-object JSON summary");
   s->callback([o] { run_schedule_cmd(*o); });

@@ -4,7 +4,9 @@
 #include "commands.hpp"
 
 #include <smactl/models/plant.hpp>
+#include <smactl/models/reachability.hpp>
 #include <smactl/models/rig.hpp>
+#include <smactl/optimizer/inverse_model.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/trajectory.hpp>
 
@@ -213,14 +215,23 @@ Generated generate(const TrajectoryOptions& o, const std::optional<md::Rig>& rig
     // Rest values: the rig's (a trajectory starts where the rig is), else 0 or phi_m.
     double rest = column_family == Family::finger ? kQuarterPi : 0.0;
     double other_rest = kQuarterPi;
+    double wave_centre = rest;  // the default offset of a wave
     if (rig) {
       const std::vector<double> y = rest_outputs(*rig);
       const std::size_t i = column == "phi2_rad" ? 1 : 0;
-      rest = y.at(i);
+      rest = wave_centre = y.at(i);
       if (column_family == Family::finger) other_rest = y.at(1 - i);
       meta["offset_default"] = "the rig at rest";
+      // a wave around the rest state would ask for more than cold gives: centre it in the reach
+      const md::RigReach reach = md::rig_reach(*rig);
+      if (shape != "hold" && reach.computed) {
+        const md::OutputReach& r = reach.outputs.at(i);
+        wave_centre = 0.5 * (r.lo + r.hi);
+        meta["offset_default"] = "the middle of the rig's reachable range [" + num(r.lo) + ", " +
+                                 num(r.hi) + "] (rest " + num(r.rest) + ")";
+      }
     }
-    const double offset = given(o.o_offset) ? o.offset : rest;
+    const double offset = given(o.o_offset) ? o.offset : shape == "hold" ? rest : wave_centre;
     const std::string unit = column.substr(column.find('_') + 1);
     tr::Waveform w = tr::hold(offset);
     double duration_s = 0;
@@ -370,6 +381,27 @@ void run_trajectory(const TrajectoryOptions& o) {
   if (!o.rig.empty()) rig = md::resolve_rig(o.rig);
   Generated g = generate(o, rig);
   const tr::Trajectory& t = g.trajectory;
+  // what the rig cannot follow (models/reachability.hpp): said on stderr, in the JSON and the file
+  std::vector<md::UnreachableSpan> spans;
+  if (rig) {
+    const md::RigReach reach = md::rig_reach(*rig);
+    if (reach.computed) {
+      try {
+        const optimizer::DesiredMotion m = optimizer::desired_motion_from_trajectory(*rig, t);
+        spans = md::unreachable_spans_si(reach, m.time_s, m.outputs_si);
+      } catch (const std::invalid_argument&) {
+        // sampled at another rate than the rig's (--rate-Hz): `schedule` refuses it anyway
+      }
+      for (const md::OutputReach& r : reach.outputs) {
+        std::string text;
+        for (const md::UnreachableSpan& sp : spans) {
+          if (sp.column == r.column) text += (text.empty() ? "" : "; ") + sp.text();
+        }
+        g.metadata["unreachable_" + r.column] =
+            text.empty() ? "none (within [" + num(r.lo) + ", " + num(r.hi) + "])" : text;
+      }
+    }
+  }
   std::ofstream out(o.output);
   if (!out) throw UserError(o.output + ": cannot write output file");
   tr::write_trajectory(out, t, g.metadata);
@@ -389,6 +421,15 @@ void run_trajectory(const TrajectoryOptions& o) {
     j["min"][t.columns[c]] = *lo;
     j["max"][t.columns[c]] = *hi;
     j["start"][t.columns[c]] = t.values[c].front();
+  }
+  j["unreachable"] = nlohmann::ordered_json::array();
+  for (const md::UnreachableSpan& sp : spans) {
+    j["unreachable"].push_back(
+        {{"output", sp.column}, {"from_s", sp.from_s}, {"to_s", sp.to_s}, {"text", sp.text()}});
+  }
+  for (const md::UnreachableSpan& sp : spans) {
+    std::cerr << "smactl trajectory: warning: rig '" << rig->name << "' cannot follow " << sp.column
+              << " at " << sp.text() << "\n";
   }
   if (o.json) {
     std::cout << j.dump() << "\n";
@@ -426,9 +467,11 @@ void add_trajectory_commands(CLI::App& app) {
   o->o_amp = cmd->add_option("--amplitude", o->amplitude,
                              "Amplitude in the output column's unit (mm, rad, 1/m); circle: "
                              "radius, mm; tip-load: spring end amplitude, mm");
-  o->o_offset = cmd->add_option("--offset", o->offset,
-                                "Mean value in the column's unit (default: the rig at rest); "
-                                "hold: the value; tip-load: spring end mean r_s0, mm");
+  o->o_offset = cmd->add_option(
+      "--offset", o->offset,
+      "Mean value in the column's unit (default: waves, the middle of the rig's reachable range; "
+      "hold, the rig at rest); "
+      "hold: the value; tip-load: spring end mean r_s0, mm");
   o->o_period = cmd->add_option("--period", o->period_s, "Period T, s");
   o->o_duration = cmd->add_option("--duration", o->duration_s, "Duration, s (default: 2 periods)");
   o->o_rate = cmd->add_option("--rate-Hz", o->rate_Hz, "Sample rate (default: the rig's, or 20)");

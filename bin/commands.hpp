@@ -10,6 +10,8 @@ namespace smactl::cli {
 
 void add_model_commands(CLI::App& app);
 void add_material_commands(CLI::App& app);
+/// `rig check` (bin/cmd_rig.cpp)
+void add_rig_commands(CLI::App& app);
 void add_simulate_commands(CLI::App& app);
 void add_schedule_commands(CLI::App& app);
 void add_tune_commands(CLI::App& app);

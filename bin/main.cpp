@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "smactl 0.1.0");
   smactl::cli::add_model_commands(app);
   smactl::cli::add_material_commands(app);
+  smactl::cli::add_rig_commands(app);
   smactl::cli::add_simulate_commands(app);
   smactl::cli::add_schedule_commands(app);
   smactl::cli::add_tune_commands(app);

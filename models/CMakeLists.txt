@@ -26,6 +26,7 @@ add_library(smactl_models
   src/simulate.cpp
   src/finger.cpp
   src/beam_thermal.cpp
+  src/reachability.cpp
 )
 add_library(smactl::models ALIAS smactl_models)
 target_include_directories(smactl_models

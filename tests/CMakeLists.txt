@@ -6,6 +6,7 @@ add_executable(smactl_tests
   test_beam_thermal.cpp
   test_plants.cpp
   test_rig.cpp
+  test_reachability.cpp
   test_inverse_model.cpp
   test_ipopt_schedule.cpp
   test_kkt_ldl.cpp

@@ -122,6 +122,73 @@ TEST_F(CliSchedule, IpoptScheduleReportsItsSolve) {
   }
   const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
   EXPECT_EQ(sched.metadata.at("method"), "ipopt");
+  // one word for what happened, consistent with the flags beside it
+  const std::string outcome = j["ipopt"]["outcome"].get<std::string>();
+  if (!j["ipopt"]["feasible"].get<bool>())
+    EXPECT_EQ(outcome, "infeasible");
+  else if (j["ipopt"]["converged"].get<bool>())
+    EXPECT_TRUE(outcome == "converged" || outcome == "skipped") << outcome;
+  else
+    EXPECT_EQ(outcome, "unconverged");
+}
+
+TEST_F(CliSchedule, AReferenceTheRigCannotFollowIsNamedWithItsSpans) {
+  // 1.5 mm around the rest state: the crests ask for more than the cold wire gives
+  const auto t = smactl(
+      "trajectory --rig mass --shape sinusoid --amplitude 1.5 --offset 8.09 --period 10 "
+      "--duration 20 -o " +
+      qpath("t.csv"));
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  EXPECT_CONTAINS(t.err, "warning: rig 'mass' cannot follow q_mm at ");
+  EXPECT_CONTAINS(t.err, "beyond the rest state (cold, no current)");
+  EXPECT_CONTAINS(read_text(path("t.csv")), "# unreachable_q_mm: ");
+  const auto s =
+      smactl("schedule --rig mass --trajectory " + qpath("t.csv") + " -o " + qpath("s.csv"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  EXPECT_CONTAINS(s.out, "reach of q_mm: [");
+  EXPECT_CONTAINS(s.out, "UNREACHABLE ");
+  EXPECT_CONTAINS(s.out, "beyond the rest state (cold, no current)");
+  const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
+  EXPECT_CONTAINS(sched.metadata.at("unreachable_q_mm"),
+                  "beyond the rest state (cold, no current)");
+  const auto js = smactl("schedule --rig mass --trajectory " + qpath("t.csv") + " -o " +
+                         qpath("s2.csv") + " --json");
+  ASSERT_EQ(js.exit_code, 0) << js.err;
+  const auto j = nlohmann::json::parse(js.out)["reachability"];
+  EXPECT_TRUE(j["checked"].get<bool>());
+  ASSERT_FALSE(j["unreachable"].empty()) << js.out;
+  const auto& first = j["unreachable"][0];
+  EXPECT_EQ(first["output"], "q_mm");
+  EXPECT_EQ(first["kind"], "past_rest");
+  EXPECT_NEAR(first["worst"].get<double>(), 1.5, 0.02);  // the crest past the rest state
+  EXPECT_LT(first["from_s"].get<double>(), first["to_s"].get<double>());
+
+  // the default offset lies inside the reach: nothing to warn about, and the schedule agrees
+  const auto d = smactl("trajectory --rig mass -o " + qpath("d.csv"));
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.err, "");
+  const auto sd =
+      smactl("schedule --rig mass --trajectory " + qpath("d.csv") + " -o " + qpath("sd.csv"));
+  ASSERT_EQ(sd.exit_code, 0) << sd.err;
+  EXPECT_CONTAINS(sd.out, ": the reference stays within it");
+  EXPECT_EQ(sd.out.find("UNREACHABLE"), std::string::npos) << sd.out;
+}
+
+TEST_F(CliSchedule, ThePreparationIsAsLongAsTheHelpSays) {
+  // the help names the hold after the move; the schedule's preparation_s is their sum
+  const auto h = smactl("schedule --help");
+  EXPECT_CONTAINS(h.out, "a 2 s hold at the start value follows it");
+  EXPECT_CONTAINS(h.out, "preparation_s is this + 2 s");
+  trajectory();
+  for (const char* move : {"10", "4"}) {
+    const auto s = smactl("schedule --rig mass --trajectory " + qpath("t.csv") + " -o " +
+                          qpath("s.csv") + " --preparation-s " + move);
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+    const double expected = std::stod(move) + 2.0;
+    const tr::Schedule sched = tr::read_schedule_file(path("s.csv").string());
+    EXPECT_NEAR(std::stod(sched.metadata.at("preparation_s")), expected, 1e-9);
+    EXPECT_CONTAINS(s.out, std::string(" s preparation: ") + move + " s move from rest, 2 s hold");
+  }
 }
 
 TEST_F(CliSchedule, IpoptTakesTighterLimitsFromFlagsAndRefusesLooserOnes) {

@@ -6,6 +6,7 @@
 
 #include <smactl/models/finger.hpp>
 #include <smactl/models/plant.hpp>
+#include <smactl/models/reachability.hpp>
 #include <smactl/models/rig.hpp>
 #include <smactl/trajectories/csv.hpp>
 #include <smactl/trajectories/trajectory.hpp>
@@ -44,14 +45,16 @@ class CliTrajectory : public CliTest {
   }
 };
 
-TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
-  // Default offset = q0 of the mass rig at rest (model plant, no mismatch): the 1.63 kg mass
-  // stretches the martensitic wire to ~4.5 % of 178.5 mm (§3.2.2) = 8.09 mm (to 0.01 mm);
-  // amplitude 1.5 mm and period 10 s by default (§3.2.2 experiments), 2 periods at 20 Hz.
+TEST_F(CliTrajectory, SinusoidForTheMassRigIsCentredInItsReach) {
+  // Default offset = the middle of the mass rig's reach (models/reachability.hpp): between its rest
+  // state, where the 1.63 kg mass stretches the martensitic wire to ~4.5 % of 178.5 mm (§3.2.2)
+  // = 8.09 mm, and the wire held at 100 C. A wave around the rest state would ask for more than
+  // the cold wire gives. Amplitude 1.5 mm and period 10 s by default (§3.2.2 experiments), 2
+  // periods at 20 Hz.
   const md::Rig rig = md::resolve_rig("mass");
-  const auto plant = md::make_plant(rig, false);
-  double q0_m = 0;
-  plant->outputs_si({&q0_m, 1});
+  const md::RigReach reach = md::rig_reach(rig);
+  ASSERT_TRUE(reach.computed);
+  const md::OutputReach& q_reach = reach.outputs.at(0);
   const nlohmann::json j = run_json("--shape sinusoid --rig mass");
   EXPECT_EQ(j["shape"], "sinusoid");
   EXPECT_EQ(j["rig"], "mass");
@@ -59,17 +62,23 @@ TEST_F(CliTrajectory, SinusoidForTheMassRigStartsAtItsRestPosition) {
   EXPECT_EQ(j["rows"], 401);
   EXPECT_EQ(j["duration_s"].get<double>(), 20.0);
   EXPECT_EQ(j["rate_Hz"].get<double>(), 20.0);
+  EXPECT_TRUE(j["unreachable"].empty()) << j.dump();
   const tr::Trajectory t = tr::read_trajectory_file(path("T.csv").string());
   const auto& q = t.column("q_mm");
-  std::printf("[ cli trajectory ] mass rig q0 = %.6f mm\n", q.front());
-  EXPECT_NEAR(q.front(), 1e3 * q0_m, 1e-12);  // round-trip number text
-  EXPECT_NEAR(q.front(), 8.09, 0.01);
+  std::printf("[ cli trajectory ] mass rig rest %.6f mm, reach [%.6f, %.6f] mm, start %.6f mm\n",
+              q_reach.rest, q_reach.lo, q_reach.hi, q.front());
+  EXPECT_NEAR(q_reach.rest, 8.09, 0.01);
+  EXPECT_NEAR(q.front(), 0.5 * (q_reach.lo + q_reach.hi), 1e-9);
+  EXPECT_GT(j["min"]["q_mm"].get<double>(), q_reach.lo);
+  EXPECT_LT(j["max"]["q_mm"].get<double>(), q_reach.hi);
   EXPECT_NEAR(j["start"]["q_mm"].get<double>(), q.front(), 1e-12);
   EXPECT_NEAR(j["max"]["q_mm"].get<double>() - j["min"]["q_mm"].get<double>(), 3.0, 1e-9);
   EXPECT_GT(q[1], q[0]);                      // going up first
   EXPECT_NEAR(q[50], q.front() + 1.5, 1e-9);  // t = T/4
   EXPECT_EQ(t.metadata.at("rig"), "mass");
   EXPECT_EQ(t.metadata.at("shape"), "sinusoid");
+  EXPECT_CONTAINS(t.metadata.at("offset_default"), "the middle of the rig's reachable range");
+  EXPECT_CONTAINS(t.metadata.at("unreachable_q_mm"), "none");
   // the one-line summary
   const Result r =
       smactl("trajectory --rig mass --amplitude 2 --period 20 --duration 40 -o " + qpath("S.csv"));

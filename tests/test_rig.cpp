@@ -984,3 +984,33 @@ TEST_F(RigFiles, MissingRigFile) {
 }
 
 }  // namespace
+
+// Physical plausibility: a load the wire cannot carry at rest is refused with the numbers.
+TEST(RigPlausibility, TwelveKilogramsOnTheMassWireAreRefusedWithTheStress) {
+  const std::string t = with(kMass, "mass_kg: 1.63", "mass_kg: 12");
+  const std::string e = rig_error(t);
+  EXPECT_CONTAINS(e, pos("broken.yaml", t, "mass_kg: 12", "12"));
+  EXPECT_CONTAINS(e, "'mechanics.mass_kg'");
+  EXPECT_CONTAINS(e, "12 kg x 9.81 m/s^2 = 117.7 N");
+  EXPECT_CONTAINS(e, "puts 1962 MPa in wire 'wire' (0.06 mm^2) at rest, above 800 MPa");
+}
+
+TEST(RigPlausibility, APrestrainFarIntoElasticMartensiteIsRefused) {
+  const std::string t = with(kDifferential, "martensite_fraction: 0.5", "strain: 0.1");
+  const std::string e = rig_error(t);
+  EXPECT_CONTAINS(e, "'prestrain'");
+  EXPECT_CONTAINS(e, "above 800 MPa");
+}
+
+TEST(RigPlausibility, TheThesisRigsCarryPlausibleStressesAtRest) {
+  // the mass rig: 1.63 kg x 9.81 m/s^2 on 0.06 mm^2 = 266.5 MPa (3.1 at rest)
+  const auto mass = md::rest_wire_stresses_MPa(md::resolve_rig("mass"));
+  ASSERT_EQ(mass.size(), 1u);
+  EXPECT_NEAR(mass[0].second, 1.63 * 9.81 / 0.06, 0.5);
+  for (const std::string& name : {"bias-spring", "differential", "finger"}) {
+    for (const auto& [wire, sigma] : md::rest_wire_stresses_MPa(md::resolve_rig(name))) {
+      EXPECT_LT(std::abs(sigma), md::kMaxPlausibleWireStress_MPa) << name << " wire " << wire;
+    }
+  }
+  EXPECT_TRUE(md::rest_wire_stresses_MPa(md::resolve_rig("beam")).empty());
+}

@@ -1,3 +1,5 @@
+#include <smactl/models/plant.hpp>
+#include <smactl/models/reachability.hpp>
 #include <smactl/models/rig.hpp>
 
 #include <yaml-cpp/yaml.h>
@@ -633,6 +635,45 @@ void parse_safety(const YAML::Node& root, const Reader& rd, Rig& rig) {
   }
 }
 
+/// Refuses a rig whose load puts more than kMaxPlausibleWireStress_MPa in a wire at rest, naming
+/// the key that sets the load and the numbers.
+void check_rest_stress(const YAML::Node& root, const Rig& rig) {
+  if (rig.type == RigType::beam || rig.type == RigType::frame) return;
+  double worst = 0;
+  std::string worst_wire;
+  if (rig.type == RigType::mass) {  // 3.1 at rest: the wire carries the weight
+    worst = rig.mass_kg * 9.81 / rig.wire.area_m2 * 1e-6;
+    worst_wire = "wire";
+  } else {
+    for (const auto& [name, sigma] : rest_wire_stresses_MPa(rig)) {
+      if (std::abs(sigma) > std::abs(worst)) {
+        worst = sigma;
+        worst_wire = name;
+      }
+    }
+  }
+  if (!(std::abs(worst) > kMaxPlausibleWireStress_MPa)) return;
+  const double area_mm2 = rig.wire.area_m2 * 1e6;
+  std::string key = "prestrain", load = "the pre-strain";
+  if (rig.type == RigType::mass) {
+    key = "mechanics.mass_kg";
+    load = fmt(rig.mass_kg) + " kg x 9.81 m/s^2 = " + fmt(rig.mass_kg * 9.81) + " N";
+  } else if (rig.type == RigType::bias_spring) {
+    key = "spring.pretension_mm";
+    load = "the mass and the spring's pretension";
+  }
+  // (a missing key's node is invalid: look it up without assigning to it)
+  const YAML::Node at = rig.type == RigType::mass          ? root["mechanics"]["mass_kg"]
+                        : rig.type == RigType::bias_spring ? root["spring"]["pretension_mm"]
+                                                           : root["prestrain"];
+  throw RigError(
+      where(rig.source, at.IsDefined() ? at : root) + ": key '" + key + "': " + load + " puts " +
+      fmt(worst) + " MPa in wire '" + worst_wire + "' (" + fmt(area_mm2) +
+      " mm^2) at rest, above " + fmt(kMaxPlausibleWireStress_MPa) +
+      " MPa, the most a NiTi wire develops even heated while clamped (thesis, Summary): the wire "
+      "would break or stretch permanently");
+}
+
 }  // namespace
 
 Rig parse_rig(const std::string& text, const std::string& source, const std::string& base_dir) {
@@ -766,7 +807,20 @@ Rig parse_rig(const std::string& text, const std::string& source, const std::str
       rig.assumptions.push_back(x.Scalar());
     }
   }
+  check_rest_stress(root, rig);
   return rig;
+}
+
+std::vector<std::pair<std::string, double>> rest_wire_stresses_MPa(const Rig& rig) {
+  std::vector<std::pair<std::string, double>> out;
+  if (rig.type == RigType::beam || rig.type == RigType::frame) return out;
+  const std::unique_ptr<Plant> plant = make_plant(rig, false);
+  std::vector<WireReport> wr(plant->wire_names().size());
+  plant->wire_reports(wr);
+  // nominal: the wire's force over its cross-section area_mm2 (the mass rig's M g / A at rest)
+  for (std::size_t w = 0; w < wr.size(); ++w)
+    out.emplace_back(plant->wire_names()[w], wr[w].force_N / rig.wire.area_m2 * 1e-6);
+  return out;
 }
 
 Rig load_rig_file(const std::string& path) {
