@@ -34,6 +34,7 @@ struct TrajectoryOptions {
   double amplitude = 0, offset = 0, period_s = 0, duration_s = 0, rate_Hz = 0, phase_rad = 0;
   double rise_fraction = 0.5, centre_x_mm = 135, centre_y_mm = 145;
   double spring_stiffness_N_per_m = 4, spring_rest_length_mm = 50;
+  std::vector<std::string> waves, pieces;  // --shape sum: --wave; --shape sequence: --piece
   bool json = false;
   // the options, to know which were given
   CLI::Option *o_shape = nullptr, *o_waveform = nullptr, *o_column = nullptr, *o_amp = nullptr,
@@ -51,7 +52,8 @@ std::string num(double v) {
 }
 
 bool is_wave(const std::string& shape) {
-  return shape == "sinusoid" || shape == "sawtooth" || shape == "block";
+  return shape == "sinusoid" || shape == "sawtooth" || shape == "block" || shape == "sum" ||
+         shape == "sequence";
 }
 bool is_frame(const std::string& shape) {
   return shape.rfind("frame-", 0) == 0;
@@ -165,6 +167,9 @@ Generated generate(const TrajectoryOptions& o, const std::optional<md::Rig>& rig
     refuse(o.o_ks, "--spring-stiffness-N-per-m", shape);
     refuse(o.o_ls, "--spring-rest-length-mm", shape);
   }
+  if (shape != "sum" && !o.waves.empty()) throw UserError("--wave applies to --shape sum only");
+  if (shape != "sequence" && !o.pieces.empty())
+    throw UserError("--piece applies to --shape sequence only");
   const bool uses_sawtooth = shape == "sawtooth" || (is_frame(shape) && o.waveform == "sawtooth");
   if (!uses_sawtooth) refuse(o.o_rise, "--rise-fraction", shape, "it shapes a sawtooth");
   if (given(o.o_rise) && !(o.rise_fraction > 0 && o.rise_fraction <= 1)) {
@@ -242,25 +247,79 @@ Generated generate(const TrajectoryOptions& o, const std::optional<md::Rig>& rig
       duration_s = given(o.o_duration) ? o.duration_s : 10.0;
       meta["value_" + unit] = num(offset);
     } else {
-      const WaveDefaults d = wave_defaults(column);
-      tr::WaveParameters p;
-      p.amplitude = given(o.o_amp) ? o.amplitude : d.amplitude;
-      p.offset = offset;
-      p.period_s = given(o.o_period) ? o.period_s : d.period_s;
-      p.phase_rad = o.phase_rad;
-      w = shape == "sinusoid"   ? tr::sinusoid(p)
-          : shape == "sawtooth" ? tr::sawtooth(p, o.rise_fraction)
-                                : tr::block(p);
-      duration_s = duration_for(p.period_s);
-      meta["amplitude_" + unit] = num(p.amplitude);
-      meta["offset_" + unit] = num(p.offset);
-      meta["period_s"] = num(p.period_s);
-      meta["phase_rad"] = num(p.phase_rad);
-      if (shape == "sawtooth") meta["rise_fraction"] = num(o.rise_fraction);
-      meta["phase_convention"] =
-          "cycle position s = frac(t/T + phase/(2 pi)); at s = 0 sinusoid and sawtooth are at "
-          "the offset going up, block at offset + amplitude";
-      meta["defaults_from"] = d.source;
+      if (shape == "sum" || shape == "sequence") {
+        refuse(o.o_amp, "--amplitude", shape, "give each wave's amplitude= in its spec");
+        refuse(o.o_period, "--period", shape, "give each wave's period= in its spec");
+        refuse(o.o_phase, "--phase-rad", shape, "give each wave's phase= in its spec");
+      }
+      if (shape == "sum") {
+        if (o.waves.empty())
+          throw UserError(
+              "--shape sum needs one --wave per term, e.g. --wave sinusoid:amplitude=1,period=12");
+        std::vector<tr::Waveform> terms;
+        double longest_s = 0;
+        for (const std::string& spec : o.waves) {
+          tr::WaveSpec ws = [&] {
+            try {
+              return tr::parse_wave_spec(spec);
+            } catch (const tr::TrajectoryError& e) {
+              throw UserError(std::string("--wave: ") + e.what());
+            }
+          }();
+          if (ws.duration_s > 0)
+            throw UserError("--wave '" + spec +
+                            "': duration= is for --piece; --duration sets the sum's");
+          longest_s = std::max(longest_s, ws.period_s);
+          terms.push_back(ws.wave);
+        }
+        w = tr::sum_of(terms, offset);
+        duration_s = given(o.o_duration) ? o.duration_s : 2.0 * (longest_s > 0 ? longest_s : 10.0);
+        meta["offset_" + unit] = num(offset);
+        meta["waves"] = std::to_string(terms.size());
+      } else if (shape == "sequence") {
+        if (o.pieces.empty()) {
+          throw UserError(
+              "--shape sequence needs one --piece per segment, e.g. --piece "
+              "hold:value=6,duration=5");
+        }
+        refuse(o.o_offset, "--offset", shape, "each piece gives its own values");
+        std::vector<tr::Piece> pieces;
+        for (const std::string& spec : o.pieces) {
+          tr::WaveSpec ws = [&] {
+            try {
+              return tr::parse_wave_spec(spec);
+            } catch (const tr::TrajectoryError& e) {
+              throw UserError(std::string("--piece: ") + e.what());
+            }
+          }();
+          if (!(ws.duration_s > 0))
+            throw UserError("--piece '" + spec + "': needs duration= (s), the piece's length");
+          pieces.push_back({ws.wave, ws.duration_s});
+        }
+        w = tr::sequence_of(pieces);
+        duration_s = given(o.o_duration) ? o.duration_s : tr::total_duration_s(pieces);
+        meta["pieces"] = std::to_string(pieces.size());
+      } else {
+        const WaveDefaults d = wave_defaults(column);
+        tr::WaveParameters p;
+        p.amplitude = given(o.o_amp) ? o.amplitude : d.amplitude;
+        p.offset = offset;
+        p.period_s = given(o.o_period) ? o.period_s : d.period_s;
+        p.phase_rad = o.phase_rad;
+        w = shape == "sinusoid"   ? tr::sinusoid(p)
+            : shape == "sawtooth" ? tr::sawtooth(p, o.rise_fraction)
+                                  : tr::block(p);
+        duration_s = duration_for(p.period_s);
+        meta["amplitude_" + unit] = num(p.amplitude);
+        meta["offset_" + unit] = num(p.offset);
+        meta["period_s"] = num(p.period_s);
+        meta["phase_rad"] = num(p.phase_rad);
+        if (shape == "sawtooth") meta["rise_fraction"] = num(o.rise_fraction);
+        meta["phase_convention"] =
+            "cycle position s = frac(t/T + phase/(2 pi)); at s = 0 sinusoid and sawtooth are at "
+            "the offset going up, block at offset + amplitude";
+        meta["defaults_from"] = d.source;
+      }
     }
     g.trajectory = wrap("--duration", duration_s, [&] {
       tr::Trajectory t = tr::sample(w, duration_s, rate_Hz, column);
@@ -455,12 +514,24 @@ void add_trajectory_commands(CLI::App& app) {
       "Write a desired-motion file: waves, hold, finger circle (4.12), tip load (4.14-4.15), "
       "frame shapes (Table 5.10)");
   o->o_shape =
-      cmd->add_option("--shape", o->shape,
-                      "sinusoid|sawtooth|block|hold|circle|tip-load|frame-sphere|"
-                      "frame-cylinder|frame-saddle (default: sinusoid; circle for a "
-                      "finger rig, frame-sphere for a frame rig)")
-          ->check(CLI::IsMember({"sinusoid", "sawtooth", "block", "hold", "circle", "tip-load",
-                                 "frame-sphere", "frame-cylinder", "frame-saddle"}));
+      cmd->add_option(
+             "--shape", o->shape,
+             "sinusoid|sawtooth|block|hold|sum|sequence|circle|tip-load|frame-sphere|"
+             "frame-cylinder|frame-saddle (default: sinusoid; circle for a "
+             "finger rig, frame-sphere for a frame rig); sum: --offset plus the --wave terms; "
+             "sequence: the --piece segments one after another (docs/trajectories.md)")
+          ->check(
+              CLI::IsMember({"sinusoid", "sawtooth", "block", "hold", "sum", "sequence", "circle",
+                             "tip-load", "frame-sphere", "frame-cylinder", "frame-saddle"}));
+  cmd->add_option("--wave", o->waves,
+                  "--shape sum: a term KIND:key=value,... e.g. sinusoid:amplitude=0.5,period=5 "
+                  "(kinds sinusoid, "
+                  "sawtooth, block: amplitude, offset, period, phase, rise; hold: value; ramp: "
+                  "from, to, duration)");
+  cmd->add_option(
+      "--piece", o->pieces,
+      "--shape sequence: a segment KIND:key=value,...,duration=S on its own clock, e.g. "
+      "hold:value=6,duration=5 or sinusoid:offset=6,amplitude=1,period=10,duration=20");
   o->o_waveform = cmd->add_option("--waveform", o->waveform,
                                   "Psi_d(t) of a frame shape: sinusoid|sawtooth|block")
                       ->check(CLI::IsMember({"sinusoid", "sawtooth", "block"}));

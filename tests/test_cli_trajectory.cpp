@@ -177,3 +177,37 @@ TEST_F(CliTrajectory, BadValuesExitOneUsageErrorsExitTwo) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(CliTrajectory, MultiSineAndSequenceNeedNoHandWrittenCsv) {
+  const nlohmann::json j = run_json(
+      "--rig mass --shape sum --offset 5.5 --wave sinusoid:amplitude=1,period=12 --wave "
+      "sinusoid:amplitude=0.5,period=5");
+  EXPECT_EQ(j["rows"], 481);  // two periods of the longest term at 20 Hz
+  const tr::Trajectory t = tr::read_trajectory_file(path("T.csv").string());
+  const auto& q = t.column("q_mm");
+  for (std::size_t k = 0; k < t.rows(); k += 37) {
+    const double s = t.time_s[k];
+    EXPECT_NEAR(q[k], 5.5 + std::sin(2 * M_PI * s / 12) + 0.5 * std::sin(2 * M_PI * s / 5), 1e-12)
+        << s;
+  }
+  EXPECT_EQ(t.metadata.at("waves"), "2");
+  const nlohmann::json p = run_json(
+      "--rig mass --shape sequence --piece hold:value=6,duration=5 --piece "
+      "sinusoid:offset=6,amplitude=1,period=10,duration=20");
+  EXPECT_EQ(p["duration_s"].get<double>(), 25.0);
+  EXPECT_NEAR(p["max"]["q_mm"].get<double>(), 7.0, 1e-9);
+  // refused: a shape's own flags, a spec's wrong key
+  Result r = smactl("trajectory --shape sum --amplitude 1 --wave sinusoid -o " + qpath("x.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, "--amplitude does not apply to --shape sum");
+  r = smactl("trajectory --shape sequence --piece sinusoid:amplitude=1 -o " + qpath("x.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, "needs duration=");
+  r = smactl("trajectory --shape sinusoid --wave sinusoid -o " + qpath("x.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, "--wave applies to --shape sum only");
+}
+
+}  // namespace

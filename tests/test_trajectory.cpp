@@ -565,3 +565,61 @@ TEST(TrajectoryCsv, ReadsAFile) {
 }
 
 }  // namespace
+
+namespace {
+
+// Composed shapes: a multi-sine as a sum of waves and a piecewise sequence, from their specs.
+TEST(ComposedWaveform, MultiSineIsTheSumOfItsTerms) {
+  const tr::WaveSpec a = tr::parse_wave_spec("sinusoid:amplitude=1,period=12");
+  const tr::WaveSpec b = tr::parse_wave_spec("sinusoid:amplitude=0.5,period=5");
+  EXPECT_EQ(a.period_s, 12.0);
+  EXPECT_EQ(b.duration_s, 0.0);
+  const tr::Waveform w = tr::sum_of({a.wave, b.wave}, 5.5);
+  for (double t : {0.0, 0.7, 3.0, 11.95, 37.3}) {
+    const double y = 5.5 + std::sin(2 * pi * t / 12) + 0.5 * std::sin(2 * pi * t / 5);
+    const double dy =
+        2 * pi / 12 * std::cos(2 * pi * t / 12) + 0.5 * 2 * pi / 5 * std::cos(2 * pi * t / 5);
+    EXPECT_NEAR(w(t), y, 1e-12) << t;
+    EXPECT_NEAR(w.derivative(t), dy, 1e-12) << t;
+  }
+}
+
+TEST(ComposedWaveform, SequencePlaysEachPieceOnItsOwnClockThenHoldsTheLast) {
+  std::vector<tr::Piece> pieces;
+  for (const char* spec : {"hold:value=6,duration=5", "ramp:from=6,to=7,duration=2",
+                           "sinusoid:offset=7,amplitude=0.5,period=4,duration=8"}) {
+    const tr::WaveSpec s = tr::parse_wave_spec(spec);
+    pieces.push_back({s.wave, s.duration_s});
+  }
+  EXPECT_EQ(tr::total_duration_s(pieces), 15.0);
+  const tr::Waveform w = tr::sequence_of(pieces);
+  EXPECT_EQ(w(0), 6.0);
+  EXPECT_EQ(w(4.9), 6.0);
+  EXPECT_NEAR(w(6), 6.5, 1e-12);  // half way up the ramp
+  EXPECT_NEAR(w.derivative(6), 0.5, 1e-12);
+  EXPECT_NEAR(w(7), 7.0, 1e-12);           // the sinusoid starts at its offset going up
+  EXPECT_NEAR(w(8), 7.5, 1e-12);           // a quarter period in
+  EXPECT_NEAR(w(20), w(15 - 1e-9), 1e-6);  // held at the end
+  EXPECT_EQ(w.derivative(20), 0.0);
+}
+
+TEST(ComposedWaveform, SpecsAreRefusedNamingTheKey) {
+  const auto msg = [](const std::string& spec) {
+    try {
+      tr::parse_wave_spec(spec);
+    } catch (const tr::TrajectoryError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(msg("sine:amplitude=1").find("unknown kind 'sine'"), std::string::npos);
+  EXPECT_NE(msg("sinusoid:amplitude=x").find("key 'amplitude': 'x' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(msg("sinusoid:value=1").find("key 'value' does not apply to sinusoid"),
+            std::string::npos);
+  EXPECT_NE(msg("hold:duration=2").find("hold needs value="), std::string::npos);
+  EXPECT_NE(msg("sinusoid:period=-1").find("period"), std::string::npos);
+  EXPECT_NE(msg("ramp:from=1,to=2").find("ramp needs duration="), std::string::npos);
+}
+
+}  // namespace

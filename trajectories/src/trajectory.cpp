@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -437,6 +438,149 @@ Waveform ramp(double from, double to, double start_s, double duration_s) {
         return from + slope * (t - start_s);
       },
       [=](double t) { return t >= start_s && t < end_s ? slope : 0.0; });
+}
+
+Waveform sum_of(const std::vector<Waveform>& terms, double offset) {
+  require_finite("sum", "offset", offset);
+  if (terms.empty()) throw TrajectoryError("sum: needs at least one term");
+  std::string d = "sum: " + num(offset);
+  for (const Waveform& w : terms) d += " + (" + w.description() + ")";
+  return Waveform(
+      d,
+      [terms, offset](double t) {
+        double y = offset;
+        for (const Waveform& w : terms) y += w.value(t);
+        return y;
+      },
+      [terms](double t) {
+        double y = 0;
+        for (const Waveform& w : terms) y += w.derivative(t);
+        return y;
+      });
+}
+
+double total_duration_s(const std::vector<Piece>& pieces) {
+  double t = 0;
+  for (const Piece& p : pieces) t += p.duration_s;
+  return t;
+}
+
+Waveform sequence_of(const std::vector<Piece>& pieces) {
+  if (pieces.empty()) throw TrajectoryError("sequence: needs at least one piece");
+  std::string d = "sequence:";
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    require_positive("sequence, piece " + std::to_string(i + 1), "duration_s",
+                     pieces[i].duration_s);
+    d += (i ? "; then " : " ") + num(pieces[i].duration_s) + " s of (" +
+         pieces[i].wave.description() + ")";
+  }
+  // the piece at t and t on its clock; past the end, the last piece at its end
+  const auto locate = [pieces](double t, double& local) -> const Piece& {
+    double start = 0;
+    for (const Piece& p : pieces) {
+      if (t < start + p.duration_s) {
+        local = std::max(0.0, t - start);
+        return p;
+      }
+      start += p.duration_s;
+    }
+    local = pieces.back().duration_s;
+    return pieces.back();
+  };
+  const double end_s = total_duration_s(pieces);
+  return Waveform(
+      d,
+      [locate](double t) {
+        double local = 0;
+        const Piece& p = locate(t, local);
+        return p.wave.value(local);
+      },
+      [locate, end_s](double t) {
+        if (t >= end_s) return 0.0;  // held
+        double local = 0;
+        const Piece& p = locate(t, local);
+        return p.wave.derivative(local);
+      });
+}
+
+WaveSpec parse_wave_spec(const std::string& spec) {
+  const std::string what = "wave '" + spec + "'";
+  const auto colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  std::map<std::string, double> v;
+  if (colon != std::string::npos) {
+    std::stringstream ss(spec.substr(colon + 1));
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw TrajectoryError(what + ": '" + item + "' is not key=value");
+      }
+      const std::string key = item.substr(0, eq), text = item.substr(eq + 1);
+      double x = 0;
+      std::size_t used = 0;
+      try {
+        x = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != text.size() || !std::isfinite(x)) {
+        throw TrajectoryError(what + ": key '" + key + "': '" + text + "' is not a finite number");
+      }
+      if (!v.emplace(key, x).second)
+        throw TrajectoryError(what + ": key '" + key + "' given twice");
+    }
+  }
+  std::set<std::string> allowed = {"duration"};
+  const bool periodic = kind == "sinusoid" || kind == "sawtooth" || kind == "block";
+  if (periodic) allowed.insert({"amplitude", "offset", "period", "phase"});
+  if (kind == "sawtooth") allowed.insert("rise");
+  if (kind == "hold") allowed.insert("value");
+  if (kind == "ramp") allowed.insert({"from", "to"});
+  if (!periodic && kind != "hold" && kind != "ramp") {
+    throw TrajectoryError(what + ": unknown kind '" + kind +
+                          "' (sinusoid, sawtooth, block, hold, ramp)");
+  }
+  for (const auto& [key, x] : v) {
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw TrajectoryError(what + ": key '" + key + "' does not apply to " + kind + " (" + list +
+                            ")");
+    }
+  }
+  const auto get = [&](const std::string& key, double dflt) {
+    const auto it = v.find(key);
+    return it == v.end() ? dflt : it->second;
+  };
+  const auto need = [&](const std::string& key) {
+    const auto it = v.find(key);
+    if (it == v.end()) throw TrajectoryError(what + ": " + kind + " needs " + key + "=");
+    return it->second;
+  };
+  const double duration_s = get("duration", 0);
+  if (v.count("duration") && !(duration_s > 0)) {
+    throw TrajectoryError(what + ": key 'duration': " + num(duration_s) + " must be > 0 (s)");
+  }
+  if (kind == "hold") return {hold(need("value")), duration_s, 0};
+  if (kind == "ramp") {
+    if (!(duration_s > 0))
+      throw TrajectoryError(what + ": ramp needs duration= (s), the time it takes");
+    return {ramp(need("from"), need("to"), 0.0, duration_s), duration_s, 0};
+  }
+  WaveParameters p;
+  p.amplitude = get("amplitude", 1.0);
+  p.offset = get("offset", 0.0);
+  p.period_s = get("period", 10.0);
+  p.phase_rad = get("phase", 0.0);
+  try {
+    const Waveform w = kind == "sinusoid"   ? sinusoid(p)
+                       : kind == "sawtooth" ? sawtooth(p, get("rise", 0.5))
+                                            : block(p);
+    return {w, duration_s, p.period_s};
+  } catch (const TrajectoryError& e) {
+    throw TrajectoryError(what + ": " + e.what());
+  }
 }
 
 Waveform smooth_profile(double start_value, const std::vector<ProfileMove>& moves) {

@@ -152,6 +152,30 @@ struct ProfileMove {
 /// second derivatives vanish at both ends (C2); holds the last target afterwards.
 Waveform smooth_profile(double start_value, const std::vector<ProfileMove>& moves);
 
+/// Composed shapes. The sum of waves: y = sum of the terms (each with its own offset, usually 0,
+/// plus `offset`), e.g. 5.5 + sin(2 pi t / 12) + 0.5 sin(2 pi t / 5).
+Waveform sum_of(const std::vector<Waveform>& terms, double offset = 0.0);
+/// A piecewise sequence: piece i for duration_s[i] > 0, each on its own clock (time from the
+/// piece's start), the last one held at its end value afterwards. Jumps between pieces are kept
+/// (a step), as a block's: the derivative there is the next piece's.
+struct Piece {
+  Waveform wave;
+  double duration_s = 0;
+};
+Waveform sequence_of(const std::vector<Piece>& pieces);
+double total_duration_s(const std::vector<Piece>& pieces);
+
+/// A wave written as KIND:key=value,...: sinusoid, sawtooth, block (amplitude, offset, period,
+/// phase, and rise for the sawtooth), hold (value), ramp (from, to); `duration` (s) is the piece
+/// length in a sequence. Unset keys: amplitude 1, offset 0, period 10, phase 0, rise 0.5; a hold's
+/// value and a ramp's ends must be given. Throws TrajectoryError naming the spec and the key.
+struct WaveSpec {
+  Waveform wave;
+  double duration_s = 0;  ///< 0: not given
+  double period_s = 0;    ///< 0: not periodic
+};
+WaveSpec parse_wave_spec(const std::string& spec);
+
 /// The uniform grid t_k = k / rate_Hz, k = 0 .. floor(duration_s rate_Hz) (the end is included
 /// when it falls on the grid, to 1e-9 of a sample). Throws TrajectoryError naming duration_s or
 /// rate_Hz if either is not positive and finite, or if the grid would exceed 10^7 rows.
