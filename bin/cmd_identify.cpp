@@ -36,6 +36,7 @@ struct TensileCliOptions {
   int starts = 8;
   unsigned seed = 1;
   std::string plot_dir;
+  std::vector<std::string> validate;  ///< held-out logs: predicted with the fit, RMS reported
   bool no_plots = false;
   bool json = false;
 };
@@ -110,7 +111,18 @@ void run_tensile(const TensileCliOptions& o) {
   std::vector<id::TensileLog> logs;
   for (const auto& path : o.logs) logs.push_back(id::read_tensile_log(path, lo));
 
+  // held-out logs, read before the fit so that a bad one is refused before any work
+  std::vector<id::TensileLog> held_out;
+  for (const auto& path : o.validate) held_out.push_back(id::read_tensile_log(path, lo));
+
   const id::TensileFitResult fit = id::fit_tensile(logs, fo);
+  // the fitted material's prediction of each held-out log (strain driver; initial m as the fit's
+  // logs)
+  std::vector<double> held_out_rms_MPa;
+  for (const auto& l : held_out) {
+    held_out_rms_MPa.push_back(id::rms_stress_error_MPa(
+        fit.material, l, o.initial_m ? *o.initial_m : l.initial_m.value_or(0.0)));
+  }
 
   // The material file.
   {
@@ -193,6 +205,13 @@ void run_tensile(const TensileCliOptions& o) {
       j["correlations"].push_back({{"a", c.a}, {"b", c.b}, {"r", c.r}});
     j["plots"] = plots.files;
     if (!plots.note.empty()) j["plot_note"] = plots.note;
+    j["validation"] = nlohmann::json::array();
+    for (std::size_t k = 0; k < held_out.size(); ++k) {
+      j["validation"].push_back({{"log", held_out[k].source},
+                                 {"samples", held_out[k].size()},
+                                 {"rms_MPa", held_out_rms_MPa[k]},
+                                 {"error", "predicted - logged stress, not in the fit"}});
+    }
     std::cout << j.dump() << "\n";
     return;
   }
@@ -245,6 +264,11 @@ void run_tensile(const TensileCliOptions& o) {
     std::cout << "  strongly correlated: " << c.a << " and " << c.b << " (r = " << fixed(c.r, 4)
               << ")\n";
   }
+  for (std::size_t k = 0; k < held_out.size(); ++k) {
+    std::cout << "validation (held out, not in the fit): " << held_out[k].source << ": "
+              << held_out[k].size() << " samples, RMS " << fixed(held_out_rms_MPa[k], 4)
+              << " MPa of predicted - logged stress\n";
+  }
   for (const auto& f : plots.files) std::cout << "plot: " << f << "\n";
   if (!plots.note.empty()) std::cout << "plots: " << plots.note << "\n";
 }
@@ -285,6 +309,10 @@ void add_identify_commands(CLI::App& app) {
                 "Range the result is valid on (default: the start's, widened to the logs')")
       ->expected(2);
   t->add_option("--plot-dir", o->plot_dir, "Where the plots go (default: <output stem>-plots/)");
+  t->add_option(
+       "--validate", o->validate,
+       "A held-out tensile log (repeatable): predicted with the fitted material, its RMS reported")
+      ->check(CLI::ExistingFile);
   t->add_flag("--no-plots", o->no_plots, "Write no plots");
   t->add_flag("--json", o->json, "Print a one-object JSON summary");
   t->callback([o] { run_tensile(*o); });

@@ -50,10 +50,7 @@ void write_file(const std::string& path, const std::string& text, const char* fl
   if (!out) throw UserError(std::string(flag) + " " + path + ": write failed");
 }
 
-using tr::gnuplot_program;
-using tr::gp_quote;
 using tr::have_gnuplot;
-using tr::sh_quote;
 
 std::string cell(double v) {
   return std::isfinite(v) ? tr::format_number(v) : "nan";
@@ -95,48 +92,26 @@ PlotFiles write_fit_plot(const fs::path& dir, const std::string& stem, const id:
     if (!out) throw UserError("plot data " + csv.string() + ": write failed");
   }
   if (!gnuplot) return files;
-  const fs::path png = dir / (stem + ".png"), svg = dir / (stem + ".svg");
-  const fs::path script = dir / (stem + ".gp");
-  std::ostringstream gp;
-  gp << "set datafile separator ','\nset key outside bottom center horizontal\n"
-     << "set title " << gp_quote(title + " (RMS " + num(fit.rms_K, 3) + " K)") << " noenhanced\n"
-     << "set xlabel 'time (s)'\nset ylabel 'temperature (C)'\nset y2label 'current (A)'\n"
-     << "set ytics nomirror\nset y2tics\nset grid\n";
-  std::string plot = "plot ";
-  const std::string data = gp_quote(csv.string());
-  int col = 2;
+  std::vector<tr::PlotSeries> series;
+  std::size_t col = 2;
+  double max_current_A = 0;
   for (const auto& c : currents) {
-    plot += data + " skip 1 using 1:" + std::to_string(col++) + " axes x1y2 with steps lc rgb " +
-            "'#999999' title " + gp_quote(c.first) + " noenhanced, ";
+    for (double v : c.second) max_current_A = std::max(max_current_A, std::abs(v));
+    series.push_back({col++, c.first, true, false, "#999999"});
   }
   const char* measured_colours[] = {"#1f77b4", "#2ca02c"};
   const char* fitted_colours[] = {"#d62728", "#ff7f0e"};
   for (std::size_t k = 0; k < fit.channels.size(); ++k) {
-    plot += data + " skip 1 using 1:" + std::to_string(col++) +
-            " with points pt 7 ps 0.3 lc rgb '" + measured_colours[k % 2] + "' title " +
-            gp_quote("measured " + fit.channels[k]) + " noenhanced, ";
-    plot += data + " skip 1 using 1:" + std::to_string(col++) + " with lines lw 1.5 lc rgb '" +
-            fitted_colours[k % 2] + "' title " + gp_quote("fitted " + fit.channels[k]) +
-            " noenhanced, ";
+    series.push_back({col++, "measured " + fit.channels[k], false, true, measured_colours[k % 2]});
+    series.push_back({col++, "fitted " + fit.channels[k], false, false, fitted_colours[k % 2]});
   }
-  plot.resize(plot.size() - 2);
-  gp << "set terminal pngcairo size 900,600 noenhanced\nset output " << gp_quote(png.string())
-     << "\n"
-     << plot << "\n";
-  gp << "set terminal svg size 900,600 noenhanced\nset output " << gp_quote(svg.string()) << "\n"
-     << plot << "\nunset output\n";
-  {
-    std::ofstream out(script, std::ios::binary);
-    out << gp.str();
+  const std::string base = (dir / stem).string();
+  if (!tr::plot_against_time(csv.string(), base, title + " (RMS " + num(fit.rms_K, 3) + " K)",
+                             "temperature (C)", "current (A)", max_current_A, series)) {
+    throw UserError("gnuplot failed to plot " + csv.string() + " (script kept: " + base + ".gp)");
   }
-  const std::string cmd =
-      sh_quote(gnuplot_program()) + " " + sh_quote(script.string()) + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  std::error_code ec;
-  fs::remove(script, ec);
-  if (rc != 0) throw UserError("gnuplot failed to plot " + csv.string());
-  files.png = png.string();
-  files.svg = svg.string();
+  files.png = base + ".png";
+  files.svg = base + ".svg";
   return files;
 }
 
@@ -158,8 +133,11 @@ std::vector<std::string> plot_stems(const std::string& output,
   return stems;
 }
 
+/// --plot-dir, else <output stem>-plots/ beside the output (as `identify tensile`'s).
 fs::path plot_directory(const CommonOptions& o) {
-  fs::path dir = o.plot_dir.empty() ? fs::path(o.output).parent_path() : fs::path(o.plot_dir);
+  const fs::path out(o.output);
+  fs::path dir = o.plot_dir.empty() ? out.parent_path() / (out.stem().string() + "-plots")
+                                    : fs::path(o.plot_dir);
   if (dir.empty()) dir = ".";
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -389,7 +367,8 @@ void add_common(CLI::App* sub, CommonOptions& o) {
   sub->add_option("logs", o.logs, "Transient log CSV files")->required();
   sub->add_option("-o,--output", o.output, "Parameter file to write (YAML)")->required();
   sub->add_option("--plot-dir", o.plot_dir,
-                  "Directory for the per-log fit CSV and PNG/SVG plots (default: beside -o)");
+                  "Directory for the per-log fit CSV and PNG/SVG plots (default: <output "
+                  "stem>-plots/ beside -o)");
   sub->add_flag("--no-plots", o.no_plots, "Write no fit CSV or plots");
   sub->add_flag("--json", o.json, "Print a one-object JSON summary");
 }

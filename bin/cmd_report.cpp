@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -93,11 +94,18 @@ void run_report(const ReportOptions& o) {
   }
   tr::Report report(o.title);
   report.paragraph(std::string("Made by smactl report from ") + std::to_string(o.logs.size()) +
-                   " run log(s)" + (o.rig.empty() ? "" : " against the limits of rig '" + o.rig + "'") +
+                   " run log(s)" +
+                   (o.rig.empty() ? "" : " against the limits of rig '" + o.rig + "'") +
                    ". Errors are reference minus the plant's true output where the log has it "
                    "(simulated rig), else minus the measurement; statistics leave out the first "
-                   "skip_s seconds.");
+                   "skip_s seconds (the log's preparation_s unless --skip-s), as smactl run and "
+                   "smactl simulate state them.");
   std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> definitions;    // per row: what minus what, after what
+  std::vector<std::string> labels, paths;  // per run: what it is ("thesis OL + PI"), its file
+  std::vector<double> skips;
+  std::vector<tr::CsvTable> logs;
+  std::vector<std::size_t> row_run;  // per row: its run
   nlohmann::ordered_json j;
   j["output_dir"] = o.output_dir;
   j["runs"] = nlohmann::json::array();
@@ -113,16 +121,44 @@ void run_report(const ReportOptions& o) {
       throw UserError(e.what());
     }
     const std::string stem = fs::path(path).stem().string();
-    auto r = summary_rows(s, {stem, tr::fixed(s.skip_s, 1)});
+    labels.push_back(tr::run_label(log, stem));
+    paths.push_back(fs::absolute(path).string());
+    skips.push_back(s.skip_s);
+    auto r = summary_rows(s, {stem, labels.back(), tr::fixed(s.skip_s, 1)});
     rows.insert(rows.end(), r.begin(), r.end());
+    row_run.insert(row_run.end(), r.size(), labels.size() - 1);
+    definitions.insert(definitions.end(), s.definitions.begin(), s.definitions.end());
     j["runs"].push_back(summary_json(s));
+
     if (!o.no_plots) {
       plots.emplace_back(stem, tr::write_run_plots(log, fs::absolute(path).string(), o.output_dir,
-                                                   stem, stem));
+                                                   stem, labels.back() + " (" + stem + ")"));
+    }
+    logs.push_back(std::move(log));
+  }
+  // the same label twice (two runs of one controller): the files tell them apart
+  const std::vector<std::string> first_labels = labels;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (std::count(first_labels.begin(), first_labels.end(), first_labels[i]) > 1) {
+      labels[i] += " (" + fs::path(o.logs[i]).stem().string() + ")";
     }
   }
+  for (std::size_t i = 0; i < labels.size(); ++i) j["runs"][i]["label"] = labels[i];
+  for (std::size_t i = 0; i < rows.size(); ++i) rows[i][1] = labels[row_run[i]];
   report.heading("Results");
-  report.table(summary_header({"run", "skip (s)"}), rows);
+  report.table(summary_header({"run", "what", "skip (s)"}), rows);
+  if (!o.no_plots) {  // every run on one plot per output, with the preparation and the error
+    const double skip = *std::max_element(skips.begin(), skips.end());
+    const auto overlay =
+        tr::write_overlay_plots(paths, logs, labels, skip, o.output_dir, "runs", o.title);
+    if (!overlay.empty()) report.heading("Runs compared");
+    for (const std::string& f : overlay) {
+      report.figure(
+          fs::path(f).filename().string(),
+          "every run against the desired motion, the preparation shaded, and the error below");
+      j["overlay_plots"].push_back(f);
+    }
+  }
   std::string note;
   for (const auto& [stem, p] : plots) {
     report.heading(stem);
@@ -139,9 +175,11 @@ void run_report(const ReportOptions& o) {
     std::cout << j.dump() << "\n";
     return;
   }
-  for (const auto& r : rows) {
-    std::cout << r[0] << ": " << r[2] << " RMS " << r[3] << ", max " << r[4] << "; max current "
-              << r[5] << " A, max wire " << r[6] << " C; limits: " << r[8] << "\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    std::cout << r[0] << " (" << r[1] << "): " << r[3] << " RMS " << r[4] << ", max " << r[5]
+              << " (" << definitions[i] << "); max current " << r[6] << " A, max wire " << r[7]
+              << " C; limits: " << r[9] << "\n";
   }
   if (!note.empty()) std::cout << "note: " << note << "\n";
   std::cout << "wrote " << (fs::path(o.output_dir) / "report.md").string() << " and report.html\n";

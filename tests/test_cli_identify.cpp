@@ -141,6 +141,29 @@ TEST_F(CliIdentify, MissingGnuplotSkipsPlotsWithANote) {
   EXPECT_EQ(j["plots"].size(), 1u);  // the CSV of measured and fitted stress only
 }
 
+TEST_F(CliIdentify, ValidatePredictsAHeldOutLogAndReportsItsRms) {
+  const Result r =
+      smactl("identify tensile " + example_log(22) + " " + example_log(75) + " -o " +
+             qpath("m.yaml") + " --starts 1 --no-plots --json --validate " + example_log(45));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["validation"].size(), 1u);
+  const auto& v = j["validation"][0];
+  EXPECT_CONTAINS(v["log"].get<std::string>(), "tensile-45C.csv");
+  EXPECT_GT(v["samples"].get<int>(), 10);
+  const double rms = v["rms_MPa"].get<double>();
+  std::printf("[ identify ] held-out 45 C log: RMS %.4f MPa (fit on 22 C and 75 C)\n", rms);
+  EXPECT_GT(rms, 0.0);
+  EXPECT_LT(rms, 50.0);  // the material predicts the middle temperature, not noise
+  // and in the text report
+  const Result t =
+      smactl("identify tensile " + example_log(22) + " " + example_log(75) + " -o " +
+             qpath("m2.yaml") + " --starts 1 --no-plots --validate " + example_log(45));
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  EXPECT_CONTAINS(t.out, "validation (held out, not in the fit): ");
+  EXPECT_CONTAINS(t.out, "tensile-45C.csv");
+}
+
 TEST_F(CliIdentify, MalformedLogIsRefusedWithFileAndLine) {
   write_text(path("bad.csv"),
              "time_s,strain,stress_MPa,temperature_C\n0,0.01,100,45\n0.2,0.02,200,45\n"

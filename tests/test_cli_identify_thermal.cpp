@@ -96,7 +96,8 @@ TEST_F(CliIdentifyThermal, FitsShippedTransientsWritesYamlJsonAndPlots) {
   EXPECT_CONTAINS(yaml, "\ntau_s: 5.2");
   EXPECT_CONTAINS(yaml, "sigma_c_K_per_A2: ");
   // The fit CSV is a valid smactl CSV with measured and fitted columns.
-  const auto table = smactl::trajectories::read_csv_file(path("thermal-transient-0.5A.csv"));
+  const auto table =
+      smactl::trajectories::read_csv_file(path("thermal-plots/thermal-transient-0.5A.csv"));
   EXPECT_TRUE(table.find("measured_temperature_C").has_value());
   EXPECT_TRUE(table.find("fitted_temperature_C").has_value());
   EXPECT_EQ(table.rows.size(), 1201u);
@@ -113,7 +114,7 @@ TEST_F(CliIdentifyThermal, TextReportAndPhysicsFitOfH) {
   EXPECT_CONTAINS(r.out, "wrote ");
   const std::string yaml = read_text(path("h.yaml"));
   EXPECT_CONTAINS(yaml, "heat_transfer_W_per_m2K: ");
-  EXPECT_FALSE(fs::exists(path("h-transient-0.3A.csv")));  // --no-plots
+  EXPECT_FALSE(fs::exists(path("h-plots")));  // --no-plots
 }
 
 TEST_F(CliIdentifyThermal, PartialPhysicsIsUserErrorNamingMissingFlags) {
@@ -165,8 +166,8 @@ TEST_F(CliIdentifyThermal, MissingGnuplotSkipsPlotsWithANote) {
              "SMACTL_GNUPLOT=/nonexistent/gnuplot");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_CONTAINS(r.out, "note: gnuplot not found: plots skipped");
-  EXPECT_TRUE(fs::exists(path("t-transient-0.5A.csv")));
-  EXPECT_FALSE(fs::exists(path("t-transient-0.5A.png")));
+  EXPECT_TRUE(fs::exists(path("t-plots/t-transient-0.5A.csv")));
+  EXPECT_FALSE(fs::exists(path("t-plots/t-transient-0.5A.png")));
 }
 
 // Issue 6: c_p, kappa, H within 5 %. The shipped beam logs thinned to 1 Hz and fitted with

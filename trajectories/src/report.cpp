@@ -239,14 +239,14 @@ RunPlots write_run_plots(const CsvTable& log, const std::string& log_path, const
        << (temps.empty() ? "set xlabel 'time (s)'\n" : "unset xlabel\n") << "plot ";
     for (std::size_t i = 0; i < currents.size(); ++i) {
       gp << (i ? ", " : "") << data << " using " << time << ":" << currents[i] + 1
-         << " with steps lw 1.2 title " << gp_quote(log.columns[currents[i]]);
+         << " with steps lw 1.2 title " << gp_quote(series_label(log.columns[currents[i]]));
     }
     gp << "\n";
     if (!temps.empty()) {
       gp << "set ylabel 'wire temperature (C)'\nset xlabel 'time (s)'\nplot ";
       for (std::size_t i = 0; i < temps.size(); ++i) {
         gp << (i ? ", " : "") << data << " using " << time << ":" << temps[i] + 1
-           << " with lines lw 1.2 title " << gp_quote(log.columns[temps[i]]);
+           << " with lines lw 1.2 title " << gp_quote(series_label(log.columns[temps[i]]));
       }
       gp << "\n";
     }
@@ -260,7 +260,7 @@ RunPlots write_run_plots(const CsvTable& log, const std::string& log_path, const
        << "set ylabel " << gp_quote(p.name + " (" + unit_of(p.name) + ")") << "\nplot ";
     for (std::size_t i = 0; i < temps.size(); ++i) {
       gp << (i ? ", " : "") << data << " using " << temps[i] + 1 << ":" << p.actual + 1
-         << " with lines lw 1.2 title " << gp_quote(log.columns[temps[i]]);
+         << " with lines lw 1.2 title " << gp_quote(series_label(log.columns[temps[i]]));
     }
     plots.hysteresis = attempt("hysteresis", gp.str());
   }
@@ -293,6 +293,95 @@ std::string write_comparison_plot(const std::vector<std::string>& log_paths,
   return run_gnuplot(std::string(kHeader) + png_and_svg(b, gp.str(), 1000, 500), b + ".gp")
              ? b + ".png"
              : "";
+}
+
+std::string run_label(const CsvTable& log, const std::string& fallback) {
+  const auto get = [&](const char* key) {
+    const auto it = log.metadata.find(key);
+    return it == log.metadata.end() ? std::string() : it->second;
+  };
+  const std::string method = get("schedule_method"), controller = get("controller");
+  std::string ol;
+  if (starts_with(method, "inverse (quasi-static"))
+    ol = "thesis OL (quasi-static)";
+  else if (starts_with(method, "inverse"))
+    ol = "thesis OL";
+  else if (starts_with(method, "ipopt"))
+    ol = "Ipopt OL";
+  if (controller == "pi") return "PI alone";
+  if (ol.empty()) return controller.empty() ? fallback : fallback + " (" + controller + ")";
+  if (controller == "ol+pi") return ol + " + PI";
+  return ol;
+}
+
+std::string series_label(const std::string& column) {
+  const auto middle = [&](const std::string& pre, const std::string& suf) {
+    return column.substr(pre.size(), column.size() - pre.size() - suf.size());
+  };
+  if (starts_with(column, "est_temperature_") && ends_with(column, "_C")) {
+    return "estimated temperature of wire " + middle("est_temperature_", "_C");
+  }
+  if (starts_with(column, "temperature_") && ends_with(column, "_C")) {
+    return "temperature of wire " + middle("temperature_", "_C");
+  }
+  if (starts_with(column, "current_") && ends_with(column, "_A")) {
+    return "current of channel " + middle("current_", "_A");
+  }
+  return column;
+}
+
+std::vector<std::string> write_overlay_plots(const std::vector<std::string>& log_paths,
+                                             const std::vector<CsvTable>& logs,
+                                             const std::vector<std::string>& labels, double skip_s,
+                                             const std::string& dir, const std::string& stem,
+                                             const std::string& title) {
+  std::vector<std::string> out;
+  if (logs.empty() || !have_gnuplot()) return out;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  std::string compared;
+  const std::vector<OutputPair> first = output_pairs(logs.front(), compared);
+  for (std::size_t o = 0; o < first.size() && o < 4; ++o) {
+    const std::string& name = first[o].name;
+    const std::string unit = unit_of(name);
+    std::ostringstream gp;
+    gp << "set multiplot layout 2,1 title " << gp_quote(title + ": " + name) << "\n";
+    if (skip_s > 0) {  // the preparation, shaded in both panels
+      gp << "set object 1 rect from graph 0, graph 0 to first " << skip_s
+         << ", graph 1 behind fc rgb '#e8e8e8' fs solid noborder\n"
+         << "set label 1 'preparation' at first " << 0.5 * skip_s << ", graph 0.93 center\n";
+    }
+    gp << "set ylabel " << gp_quote(name + " (" + unit + ")") << "\nunset xlabel\nplot "
+       << data_ref(log_paths.front()) << " using " << logs.front().require("time_s") + 1 << ":"
+       << first[o].ref + 1 << " with lines lw 3 lc rgb '#000000' title 'desired'";
+    std::ostringstream err;
+    err << "set ylabel " << gp_quote("error, desired - realised (" + unit + ")")
+        << "\nset xlabel 'time (s)'\nplot ";
+    bool any = false;
+    for (std::size_t k = 0; k < logs.size(); ++k) {
+      std::string c;
+      const std::vector<OutputPair> pairs = output_pairs(logs[k], c);
+      const auto it = std::find_if(pairs.begin(), pairs.end(),
+                                   [&](const OutputPair& p) { return p.name == name; });
+      if (it == pairs.end()) continue;
+      const bool truth = logs[k].columns[it->actual].rfind("true_", 0) == 0;
+      const std::string label = labels[k] + (truth ? "" : " (measured)");
+      const std::size_t t = logs[k].require("time_s") + 1;
+      gp << ", " << data_ref(log_paths[k]) << " using " << t << ":" << it->actual + 1
+         << " with lines lw 1.5 lc " << k + 1 << " title " << gp_quote(label);
+      err << (any ? ", " : "") << data_ref(log_paths[k]) << " using " << t << ":(column("
+          << it->ref + 1 << ") - column(" << it->actual + 1 << ")) with lines lw 1.2 lc " << k + 1
+          << " title " << gp_quote(label);
+      any = true;
+    }
+    if (!any) continue;
+    gp << "\n" << err.str() << "\nunset multiplot";
+    const std::string b = (fs::path(dir) / (stem + "-" + name)).string();
+    if (run_gnuplot(std::string(kHeader) + png_and_svg(b, gp.str(), 1000, 750), b + ".gp")) {
+      out.push_back(b + ".png");
+    }
+  }
+  return out;
 }
 
 void Report::heading(const std::string& text) { blocks_.push_back({Block::heading, text, "", {}, {}}); }

@@ -61,6 +61,26 @@ std::string write_comparison_plot(const std::vector<std::string>& log_paths,
                                   const std::vector<std::string>& labels, const std::string& dir,
                                   const std::string& stem, const std::string& title);
 
+/// What a run log is, for a plot's key and the report's tables: "thesis OL + PI", "Ipopt OL",
+/// "PI alone" from its `# schedule_method:` and `# controller:` metadata (smactl run, simulate);
+/// `fallback` (e.g. the file's stem) when it states neither.
+std::string run_label(const CsvTable& log, const std::string& fallback);
+
+/// A plot series' name for a log column: "temperature of wire top" for temperature_top_C,
+/// "current of channel pair" for current_pair_A, the column itself otherwise.
+std::string series_label(const std::string& column);
+
+/// Every run on one plot per output (at most four outputs): the desired motion (the first run's
+/// reference) and each run's realised output (true_X where its log has it, else meas_X) labelled
+/// `labels`, the preparation (the first `skip_s` seconds) shaded, and below an error panel with
+/// ref - realised of each run. `<dir>/<stem>-<output>` PNG and SVG; returns the PNG paths, none
+/// without gnuplot or outputs.
+std::vector<std::string> write_overlay_plots(const std::vector<std::string>& log_paths,
+                                             const std::vector<CsvTable>& logs,
+                                             const std::vector<std::string>& labels, double skip_s,
+                                             const std::string& dir, const std::string& stem,
+                                             const std::string& title);
+
 /// A report: headings, paragraphs, tables and figures, rendered as Markdown and HTML.
 class Report {
  public:
