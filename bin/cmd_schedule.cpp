@@ -337,7 +337,7 @@ void run_schedule_cmd(const ScheduleOptions& o) {
               << out.rest << ")"
               << (n ? ": the reference leaves it or outruns cooling in " + std::to_string(n) +
                           " span(s) (trajectory time):"
-                    : ": the reference stays within it")
+                    : ": the reference stays within it and is nowhere faster toward rest than free cooling")
               << "\n";
     for (const md::UnreachableSpan& sp : reach.spans) {
       if (sp.column == out.column) std::cout << "    UNREACHABLE " << sp.text() << "\n";
@@ -370,7 +370,11 @@ void run_schedule_cmd(const ScheduleOptions& o) {
   std::cout << "  temperature driver:";
   for (const auto& [k, v] : r.driver_statuses) std::cout << " " << k << " " << v;
   std::cout << "\n";
-  if (r.clamped_samples) std::cout << "  " << r.clamped_samples << " samples clamped to [0, I_max^2]\n";
+  if (r.clamped_samples) {
+    std::cout << "  " << r.clamped_samples
+              << " samples clamped to [0, I_max^2] (below 0: the open loop asks to cool faster than the wire cools "
+                 "by itself, e.g. through its hysteresis after a reversal; the motion lags there)\n";
+  }
   if (r.wrong_wire_retries) std::cout << "  wire 2 taken after wire 1 gave u_ol < 0 in " << r.wrong_wire_retries << " samples (§3.4.2)\n";
   if (r.zeroed_samples) std::cout << "  u_ol set to zero in " << r.zeroed_samples << " samples (neither wire, §3.4.2)\n";
 }
