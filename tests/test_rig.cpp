@@ -4,6 +4,7 @@
 // (line:column), the key and the bad value.
 #include <smactl/models/material.hpp>
 #include <smactl/models/plant.hpp>
+#include <smactl/models/reachability.hpp>
 #include <smactl/models/rig.hpp>
 
 #include <gtest/gtest.h>
@@ -991,14 +992,22 @@ TEST(RigPlausibility, TwelveKilogramsOnTheMassWireAreRefusedWithTheStress) {
   const std::string e = rig_error(t);
   EXPECT_CONTAINS(e, pos("broken.yaml", t, "mass_kg: 12", "12"));
   EXPECT_CONTAINS(e, "'mechanics.mass_kg'");
-  EXPECT_CONTAINS(e, "12 kg x 9.81 m/s^2 = 117.7 N");
+  EXPECT_CONTAINS(e, "12 kg x 9.81 m/s^2 = 117.72 N");
   EXPECT_CONTAINS(e, "puts 1962 MPa in wire 'wire' (0.06 mm^2) at rest, above 800 MPa");
 }
 
-TEST(RigPlausibility, APrestrainFarIntoElasticMartensiteIsRefused) {
-  const std::string t = with(kDifferential, "martensite_fraction: 0.5", "strain: 0.1");
+TEST(RigPlausibility, ASpringPretensionTheWireCannotCarryIsRefused) {
+  // the bias-spring rig's spring (3650 N/m) pretensioned by 40 mm: about 146 N on 0.06 mm^2
+  std::ifstream in(example_rig("bias-spring"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  const auto at = text.find("pretension_mm: ");
+  ASSERT_NE(at, std::string::npos);
+  const auto end = text.find_first_of(" \n", at + 15);
+  const std::string t = text.substr(0, at) + "pretension_mm: 40" + text.substr(end);
   const std::string e = rig_error(t);
-  EXPECT_CONTAINS(e, "'prestrain'");
+  EXPECT_CONTAINS(e, "'spring.pretension_mm'");
   EXPECT_CONTAINS(e, "above 800 MPa");
 }
 
