@@ -73,7 +73,7 @@ bool plot_against_time(const std::string& csv_path, const std::string& base,
                           : " with lines lw 1.5") +
             (p.colour.empty() ? "" : " lc rgb '" + p.colour + "'") + " title " + gp_quote(p.title);
   }
-  return run_gnuplot(png_and_svg(base, plot, 900, 600), base + ".gp");
+  return run_gnuplot(gp.str() + png_and_svg(base, plot, 900, 600), base + ".gp");
 }
 
 }  // namespace smactl::trajectories
