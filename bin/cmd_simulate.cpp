@@ -242,7 +242,7 @@ void run_simulate(const SimulateOptions& o) {
     std::cout << "  warning: the runtime " << run_outcome << " (zero current from then on; `smactl run` would stop there too)\n";
   }
   if (log.saturated_samples > 0) {
-    std::cout << "  warning: the command was clamped to the channel's range in " << log.saturated_samples
+    std::cout << "  warning: the DA clamped the command to the channel's range in " << log.saturated_samples
               << " samples (up to limits.max_current_A " << rig.limits.max_current_A
               << " A; down to zero current on a one-wire channel, where the controller asked to cool faster "
                  "than the wire cools by itself)\n";
