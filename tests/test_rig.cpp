@@ -1016,7 +1016,7 @@ TEST(RigPlausibility, TheThesisRigsCarryPlausibleStressesAtRest) {
   const auto mass = md::rest_wire_stresses_MPa(md::resolve_rig("mass"));
   ASSERT_EQ(mass.size(), 1u);
   EXPECT_NEAR(mass[0].second, 1.63 * 9.81 / 0.06, 0.5);
-  for (const std::string& name : {"bias-spring", "differential", "finger"}) {
+  for (const char* name : {"bias-spring", "differential", "finger"}) {
     for (const auto& [wire, sigma] : md::rest_wire_stresses_MPa(md::resolve_rig(name))) {
       EXPECT_LT(std::abs(sigma), md::kMaxPlausibleWireStress_MPa) << name << " wire " << wire;
     }
