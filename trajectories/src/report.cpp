@@ -1,5 +1,6 @@
 #include <smactl/trajectories/plot.hpp>
 #include <smactl/trajectories/report.hpp>
+#include <smactl/trajectories/tracking.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -99,31 +100,26 @@ RunSummary summarize_run(const CsvTable& log, double skip_s, const std::optional
   }
   if (log.rows.empty()) throw CsvError(log.source + ": the run log has no rows");
   if (skip_s < 0) {
-    skip_s = 0;
-    for (const char* key : {"preparation_s", "skip_s"}) {
-      if (const auto v = metadata_number(log.metadata, key, log.source)) skip_s = *v;
+    try {
+      skip_s = preparation_of(log.metadata, log.source);
+    } catch (const std::invalid_argument& e) {
+      throw CsvError(e.what());
     }
+    if (const auto v = metadata_number(log.metadata, "skip_s", log.source)) skip_s = *v;  // smactl demo's
   }
   s.skip_s = skip_s;
   const double t0 = log.rows.front()[time];
   s.duration_s = log.rows.back()[time] - t0;
   for (const OutputPair& p : pairs) {
-    double sum = 0, worst = 0;
-    std::size_t n = 0;
-    for (const auto& row : log.rows) {
-      if (row[time] < t0 + skip_s - 1e-9) continue;
-      const double e = row[p.ref] - row[p.actual];
-      sum += e * e;
-      worst = std::max(worst, std::abs(e));
-      ++n;
-    }
-    if (n == 0) {
-      throw CsvError(log.source + ": no rows after the skipped " + fixed(skip_s, 3) +
-                     " s (the run lasts " + fixed(s.duration_s, 3) + " s)");
+    const TrackingError e = tracking_error_after(log.columns, log.rows, p.name, skip_s);
+    if (e.samples == 0) {
+      throw CsvError(log.source + ": no rows with a reference after the skipped " +
+                     fixed(skip_s, 3) + " s (the run lasts " + fixed(s.duration_s, 3) + " s)");
     }
     s.outputs.push_back(p.name);
-    s.rms.push_back(std::sqrt(sum / static_cast<double>(n)));
-    s.max_abs.push_back(worst);
+    s.rms.push_back(e.rms);
+    s.max_abs.push_back(e.max_abs);
+    s.definitions.push_back(e.definition());
   }
   for (std::size_t j : columns_like(log, "current_", "_A")) {
     for (const auto& row : log.rows) s.max_current_A = std::max(s.max_current_A, std::abs(row[j]));
@@ -236,14 +232,14 @@ RunPlots write_run_plots(const CsvTable& log, const std::string& log_path, const
        << (temps.empty() ? "set xlabel 'time (s)'\n" : "unset xlabel\n") << "plot ";
     for (std::size_t i = 0; i < currents.size(); ++i) {
       gp << (i ? ", " : "") << data << " using " << time << ":" << currents[i] + 1
-         << " with steps lw 1.2 title " << gp_quote(log.columns[currents[i]]);
+         << " with steps lw 1.2 title " << gp_quote(series_label(log.columns[currents[i]]));
     }
     gp << "\n";
     if (!temps.empty()) {
       gp << "set ylabel 'wire temperature (C)'\nset xlabel 'time (s)'\nplot ";
       for (std::size_t i = 0; i < temps.size(); ++i) {
         gp << (i ? ", " : "") << data << " using " << time << ":" << temps[i] + 1
-           << " with lines lw 1.2 title " << gp_quote(log.columns[temps[i]]);
+           << " with lines lw 1.2 title " << gp_quote(series_label(log.columns[temps[i]]));
       }
       gp << "\n";
     }
@@ -257,7 +253,7 @@ RunPlots write_run_plots(const CsvTable& log, const std::string& log_path, const
        << "set ylabel " << gp_quote(p.name + " (" + unit_of(p.name) + ")") << "\nplot ";
     for (std::size_t i = 0; i < temps.size(); ++i) {
       gp << (i ? ", " : "") << data << " using " << temps[i] + 1 << ":" << p.actual + 1
-         << " with lines lw 1.2 title " << gp_quote(log.columns[temps[i]]);
+         << " with lines lw 1.2 title " << gp_quote(series_label(log.columns[temps[i]]));
     }
     plots.hysteresis = attempt("hysteresis", gp.str());
   }
@@ -290,6 +286,95 @@ std::string write_comparison_plot(const std::vector<std::string>& log_paths,
   return run_gnuplot(std::string(kHeader) + png_and_svg(b, gp.str(), 1000, 500), b + ".gp")
              ? b + ".png"
              : "";
+}
+
+std::string run_label(const CsvTable& log, const std::string& fallback) {
+  const auto get = [&](const char* key) {
+    const auto it = log.metadata.find(key);
+    return it == log.metadata.end() ? std::string() : it->second;
+  };
+  const std::string method = get("schedule_method"), controller = get("controller");
+  std::string ol;
+  if (starts_with(method, "inverse (quasi-static"))
+    ol = "thesis OL (quasi-static)";
+  else if (starts_with(method, "inverse"))
+    ol = "thesis OL";
+  else if (starts_with(method, "ipopt"))
+    ol = "Ipopt OL";
+  if (controller == "pi") return "PI alone";
+  if (ol.empty()) return controller.empty() ? fallback : fallback + " (" + controller + ")";
+  if (controller == "ol+pi") return ol + " + PI";
+  return ol;
+}
+
+std::string series_label(const std::string& column) {
+  const auto middle = [&](const std::string& pre, const std::string& suf) {
+    return column.substr(pre.size(), column.size() - pre.size() - suf.size());
+  };
+  if (starts_with(column, "est_temperature_") && ends_with(column, "_C")) {
+    return "estimated temperature of wire " + middle("est_temperature_", "_C");
+  }
+  if (starts_with(column, "temperature_") && ends_with(column, "_C")) {
+    return "temperature of wire " + middle("temperature_", "_C");
+  }
+  if (starts_with(column, "current_") && ends_with(column, "_A")) {
+    return "current of channel " + middle("current_", "_A");
+  }
+  return column;
+}
+
+std::vector<std::string> write_overlay_plots(const std::vector<std::string>& log_paths,
+                                             const std::vector<CsvTable>& logs,
+                                             const std::vector<std::string>& labels, double skip_s,
+                                             const std::string& dir, const std::string& stem,
+                                             const std::string& title) {
+  std::vector<std::string> out;
+  if (logs.empty() || !have_gnuplot()) return out;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  std::string compared;
+  const std::vector<OutputPair> first = output_pairs(logs.front(), compared);
+  for (std::size_t o = 0; o < first.size() && o < 4; ++o) {
+    const std::string& name = first[o].name;
+    const std::string unit = unit_of(name);
+    std::ostringstream gp;
+    gp << "set multiplot layout 2,1 title " << gp_quote(title + ": " + name) << "\n";
+    if (skip_s > 0) {  // the preparation, shaded in both panels
+      gp << "set object 1 rect from graph 0, graph 0 to first " << skip_s
+         << ", graph 1 behind fc rgb '#e8e8e8' fs solid noborder\n"
+         << "set label 1 'preparation' at first " << 0.5 * skip_s << ", graph 0.93 center\n";
+    }
+    gp << "set ylabel " << gp_quote(name + " (" + unit + ")") << "\nunset xlabel\nplot "
+       << data_ref(log_paths.front()) << " using " << logs.front().require("time_s") + 1 << ":"
+       << first[o].ref + 1 << " with lines lw 3 lc rgb '#000000' title 'desired'";
+    std::ostringstream err;
+    err << "set ylabel " << gp_quote("error, desired - realised (" + unit + ")")
+        << "\nset xlabel 'time (s)'\nplot ";
+    bool any = false;
+    for (std::size_t k = 0; k < logs.size(); ++k) {
+      std::string c;
+      const std::vector<OutputPair> pairs = output_pairs(logs[k], c);
+      const auto it = std::find_if(pairs.begin(), pairs.end(),
+                                   [&](const OutputPair& p) { return p.name == name; });
+      if (it == pairs.end()) continue;
+      const bool truth = logs[k].columns[it->actual].rfind("true_", 0) == 0;
+      const std::string label = labels[k] + (truth ? "" : " (measured)");
+      const std::size_t t = logs[k].require("time_s") + 1;
+      gp << ", " << data_ref(log_paths[k]) << " using " << t << ":" << it->actual + 1
+         << " with lines lw 1.5 lc " << k + 1 << " title " << gp_quote(label);
+      err << (any ? ", " : "") << data_ref(log_paths[k]) << " using " << t << ":(column("
+          << it->ref + 1 << ") - column(" << it->actual + 1 << ")) with lines lw 1.2 lc " << k + 1
+          << " title " << gp_quote(label);
+      any = true;
+    }
+    if (!any) continue;
+    gp << "\n" << err.str() << "\nunset multiplot";
+    const std::string b = (fs::path(dir) / (stem + "-" + name)).string();
+    if (run_gnuplot(std::string(kHeader) + png_and_svg(b, gp.str(), 1000, 750), b + ".gp")) {
+      out.push_back(b + ".png");
+    }
+  }
+  return out;
 }
 
 void Report::heading(const std::string& text) { blocks_.push_back({Block::heading, text, "", {}, {}}); }
