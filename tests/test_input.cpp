@@ -86,6 +86,8 @@ TEST(StrictInput, NumbersTakeTheWholeTextOrNothing) {
   EXPECT_EQ(in::parse_number("").error, in::NumberError::empty);
   EXPECT_EQ(in::parse_number("nan").error, in::NumberError::not_finite);
   EXPECT_EQ(in::parse_number("inf").error, in::NumberError::not_finite);
+  EXPECT_EQ(in::parse_number(".nan").error, in::NumberError::not_finite);
+  EXPECT_EQ(in::parse_number("-.inf").error, in::NumberError::not_finite);
   EXPECT_EQ(in::parse_number("1e-400").error, in::NumberError::underflow);
   EXPECT_EQ(in::parse_number("-1e400").error, in::NumberError::overflow);
   EXPECT_NE(in::number_problem("1e-400", in::NumberError::underflow).find("out of range"),

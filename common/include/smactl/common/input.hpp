@@ -74,7 +74,11 @@ inline Number parse_number(std::string_view s) {
     return r;
   }
   if (res.ec != std::errc() || res.ptr != e) {
-    r.error = NumberError::not_a_number;
+    // YAML's .nan and .inf spell non-finite numbers: say so rather than "not a number"
+    std::string word(b + (*b == '-' ? 1 : 0), e);
+    for (char& c : word) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    const bool non_finite = word == ".nan" || word == ".inf" || word == "infinity";
+    r.error = non_finite ? NumberError::not_finite : NumberError::not_a_number;
     return r;
   }
   if (!std::isfinite(r.value)) r.error = NumberError::not_finite;  // "inf", "nan"
@@ -117,12 +121,12 @@ inline bool parse_integer(std::string_view s, std::int64_t& out, std::int64_t lo
 }
 
 /// The contents of a regular file of at most max_bytes. Throws Error (constructed from a string)
-/// "PATH: cannot open <what>", "PATH: not a regular file ..." or "PATH: N bytes, above the limit".
+/// "PATH: cannot open file (<what>): reason", "PATH: not a regular file ..." or "PATH: N bytes, above the limit".
 template <class Error>
 std::string read_file(const std::string& path, std::uintmax_t max_bytes, const std::string& what) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
-    throw Error(escape(path, 400) + ": cannot open " + what + ": " + std::strerror(errno));
+    throw Error(escape(path, 400) + ": cannot open file (" + what + "): " + std::strerror(errno));
   }
   if (!S_ISREG(st.st_mode)) {
     throw Error(escape(path, 400) +
@@ -133,7 +137,7 @@ std::string read_file(const std::string& path, std::uintmax_t max_bytes, const s
                 " bytes, above the limit of " + std::to_string(max_bytes) + " bytes for a " + what);
   }
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(escape(path, 400) + ": cannot open " + what);
+  if (!in) throw Error(escape(path, 400) + ": cannot open file (" + what + ")");
   std::string text(static_cast<std::size_t>(st.st_size), '\0');
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(in.gcount()));
