@@ -33,7 +33,7 @@ add_dependencies(smactl_cli_tests smactl)
 gtest_discover_tests(smactl_cli_tests DISCOVERY_TIMEOUT 60)
 
 # The runtime (issue 7): its own executables, so that they do not relink smactl_tests.
-add_executable(smactl_runtime_tests test_runtime.cpp test_runtime_sim.cpp)
+add_executable(smactl_runtime_tests test_runtime.cpp test_runtime_sim.cpp test_runtime_faults.cpp)
 target_link_libraries(smactl_runtime_tests PRIVATE smactl::runtime_core smactl::runtime_sim GTest::gtest_main)
 target_compile_definitions(smactl_runtime_tests PRIVATE SMACTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(smactl_runtime_tests DISCOVERY_TIMEOUT 60)

@@ -223,13 +223,18 @@ TEST(RuntimeLoop, PiReachesTheReferenceAndEndsWithZeroCurrent) {
   EXPECT_TRUE(sum.completed);
   EXPECT_EQ(sum.outcome, "completed");
   EXPECT_EQ(sum.ticks, 400u);
-  ASSERT_EQ(log.rows.size(), 400u);
+  ASSERT_EQ(log.rows.size(), 401u);  // 400 ticks and the zero current after the last
   EXPECT_TRUE(log.ended);
   // integral action: the plant's steady state y = gain I^2 must equal the reference, so the
   // current tends to sqrt(2e-3 / 0.01) = 0.4472 A; after 4 s (20 integral times) within 0.5 %
   const std::size_t ci = col(log, "current_wire_A"), cm = col(log, "meas_q_mm");
-  EXPECT_NEAR(log.rows.back()[ci], std::sqrt(0.2), 0.005 * std::sqrt(0.2));
-  EXPECT_NEAR(log.rows.back()[cm], 2.0, 0.01);  // mm: 0.5 % of the reference
+  EXPECT_NEAR(log.rows[399][ci], std::sqrt(0.2), 0.005 * std::sqrt(0.2));
+  EXPECT_NEAR(log.rows[399][cm], 2.0, 0.01);  // mm: 0.5 % of the reference
+  EXPECT_EQ(log.rows.back()[0], 4.0);         // the last row's period held, then zero
+  EXPECT_EQ(log.rows.back()[ci], 0.0);
+  EXPECT_TRUE(std::isnan(log.rows.back()[cm]));  // not read
+  EXPECT_TRUE(sum.zero_confirmed);
+  EXPECT_EQ(sum.zero_attempts, 1);
   EXPECT_EQ(d.zero_calls, 1);
   EXPECT_EQ(d.last_written, 0.0);
   EXPECT_EQ(sum.late_max_us, 0.0);  // simulated time: never late
@@ -280,7 +285,9 @@ TEST(RuntimeLoop, TemperatureLimitStopsWithZeroCurrentAndAnEvent) {
   const rt::RunSummary sum = rt::run(c, schedule(400, 1.0, 0), d, clock, log);
   EXPECT_FALSE(sum.completed);
   EXPECT_EQ(sum.outcome, "stopped: temperature");
-  EXPECT_EQ(log.rows.size(), 149u);
+  ASSERT_EQ(log.rows.size(), 150u);  // ticks 0..148, the zero at tick 149
+  EXPECT_EQ(log.rows.back()[0], 1.49);
+  EXPECT_EQ(log.rows.back()[col(log, "current_wire_A")], 0.0);
   ASSERT_EQ(log.events.size(), 1u);
   EXPECT_NE(log.events[0].find("time_s=1.49 tick=149 kind=temperature wire=wire value_C=100."), std::string::npos)
       << log.events[0];
@@ -302,7 +309,7 @@ TEST(RuntimeLoop, TemperatureHoldKeepsTheEstimateAtTheLimit) {
   EXPECT_TRUE(sum.completed);
   EXPECT_NEAR(sum.max_estimated_temperature_C, 100.0, 1e-9);
   // held at the limit: I^2 = (100 - 22) / 250 at steady state -> 0.5586 A
-  EXPECT_NEAR(log.rows.back()[col(log, "current_wire_A")], std::sqrt(78.0 / 250.0), 1e-6);
+  EXPECT_NEAR(log.rows[399][col(log, "current_wire_A")], std::sqrt(78.0 / 250.0), 1e-6);
   EXPECT_EQ(log.events.size(), 1u);  // one event when the condition starts, not one per tick
 }
 
@@ -326,8 +333,8 @@ TEST(RuntimeLoop, HeatingRateLimitHoldsTheEstimateToTheRateEveryTick) {
   const rt::RunSummary sum = run_on_fake_daq(c, schedule(300, 1.0, 0), log);
   EXPECT_TRUE(sum.completed);
   const std::size_t ce = col(log, "est_temperature_wire_C"), ci = col(log, "current_wire_A");
-  ASSERT_EQ(log.rows.size(), 300u);
-  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+  ASSERT_EQ(log.rows.size(), 301u);
+  for (std::size_t k = 0; k < 300; ++k) {
     EXPECT_NEAR(log.rows[k][ce], 22 + 0.2 * static_cast<double>(k + 1), 1e-9) << "tick " << k;
   }
   EXPECT_LT(log.rows.front()[ci], 0.6);  // sqrt(0.2 / (250 (1 - a))) = 0.566 A
@@ -367,12 +374,13 @@ TEST(RuntimeLoop, SustainedCurrentLimitHoldsTheFilterToTheLimitEveryTick) {
     worst = std::max(worst, s);
   }
   std::printf("[ runtime ] sustained limit 0.5 A: %d ticks at 1 A, largest sustained RMS %.12f A, last current %.12f A\n",
-              full, std::sqrt(worst), log.rows.back()[ci]);
+              full, std::sqrt(worst), log.rows[399][ci]);
   EXPECT_LE(worst, 0.25 * (1 + 1e-12));
   // the unlimited stretch: the first tick k with a s_k + (1 - a) > 0.25, s_k = 1 - a^k
   const int expected_full = static_cast<int>(std::ceil(std::log(0.75) / std::log(a))) - 1;
   EXPECT_NEAR(full, expected_full, 1) << "closed form " << expected_full;
-  EXPECT_NEAR(log.rows.back()[ci], 0.5, 1e-9);
+  EXPECT_NEAR(log.rows[399][ci], 0.5, 1e-9);
+  EXPECT_EQ(log.rows.back()[ci], 0.0);
   for (const std::string& e : log.events) std::printf("  %s\n", e.c_str());
   ASSERT_EQ(log.events.size(), 1u);  // one limited stretch
   EXPECT_NE(log.events[0].find("kind=sustained_current channel=wire value_A="), std::string::npos) << log.events[0];
@@ -392,8 +400,8 @@ TEST(RuntimeLoop, HeatingRateLimitStopsThePiIntegralFromWindingUp) {
   rt::run(c, schedule(50, 0.0, 5e-3), d, clock, log);
   const std::size_t ce = col(log, "est_temperature_wire_C"), cf = col(log, "u_fb_wire_A2"),
                     cm = col(log, "meas_q_mm");
-  ASSERT_EQ(log.rows.size(), 50u);
-  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+  ASSERT_EQ(log.rows.size(), 51u);
+  for (std::size_t k = 0; k < 50; ++k) {
     const double before = k ? log.rows[k - 1][ce] : 22.0;
     EXPECT_NEAR(log.rows[k][ce] - before, 0.01, 1e-9) << "tick " << k;  // at the limit every tick
     // no integral: u_fb = kp e exactly, e = 5e-3 m - measured
@@ -444,8 +452,8 @@ TEST(RuntimeLoop, PiFollowingThePlanSettlesOnThePlan) {
   rt::MemoryLogSink log;
   rt::run(c, s, d, clock, log);
   const std::size_t cm = col(log, "meas_q_mm"), cr = col(log, "ref_q_mm");
-  EXPECT_NEAR(log.rows.back()[cm], 1.0, 0.005);
-  EXPECT_EQ(log.rows.back()[cr], 2.0);
+  EXPECT_NEAR(log.rows[399][cm], 1.0, 0.005);
+  EXPECT_EQ(log.rows[399][cr], 2.0);
   const auto it = std::find_if(log.metadata.begin(), log.metadata.end(),
                                [](const auto& m) { return m.first == "pi_reference"; });
   ASSERT_NE(it, log.metadata.end());
@@ -466,7 +474,7 @@ TEST(RuntimeLoop, StopFlagEndsTheRunLikeASignal) {
   rt::MemoryLogSink log;
   const rt::RunSummary sum = rt::run(config(), schedule(100, 0.3, 1e-3), d, clock, log, opt);
   EXPECT_EQ(sum.outcome, "stopped: signal");
-  EXPECT_EQ(log.rows.size(), 21u);  // ticks 0..20 complete; the flag is seen at tick 21
+  EXPECT_EQ(log.rows.size(), 22u);  // ticks 0..20 complete; the flag is seen at tick 21: the zero
   ASSERT_EQ(log.events.size(), 1u);
   EXPECT_EQ(log.events[0], "time_s=0.21 tick=21 kind=signal signal=15 action=stop");
   EXPECT_EQ(d.last_written, 0.0);

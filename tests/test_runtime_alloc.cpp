@@ -80,7 +80,7 @@ TEST(RuntimeAlloc, NoAllocationAcrossTwentyThousandTicks) {
   EXPECT_TRUE(sum.completed);
   EXPECT_EQ(sum.ticks, 20000u);
   EXPECT_GT(sum.events, 0u);
-  EXPECT_EQ(log.rows.size(), 20000u);
+  EXPECT_EQ(log.rows.size(), 20001u);  // and the zero current, pushed inside the counted span
   EXPECT_EQ(g_allocations.load(), 0);
 }
 

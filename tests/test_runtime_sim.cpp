@@ -126,10 +126,13 @@ void expect_stopped_safely(const FaultRun& r, const std::string& kind, std::size
   EXPECT_EQ(r.zero_calls, 1) << "zero current written once, on the way out";
   EXPECT_EQ(r.last, 0.0);
   EXPECT_TRUE(r.log.ended) << "log flushed";
-  EXPECT_EQ(r.log.rows.size(), rows);
-  for (std::size_t i = 0; i < r.log.rows.size(); ++i) {
+  ASSERT_EQ(r.log.rows.size(), rows + 1) << "the ticks up to the stop, then the zero current";
+  for (std::size_t i = 0; i <= rows; ++i) {
     EXPECT_EQ(r.log.rows[i][0], 0.05 * static_cast<double>(i)) << "row " << i << " of an intact log";
   }
+  EXPECT_EQ(r.log.rows.back()[std::find(r.log.columns.begin(), r.log.columns.end(), "current_wire_A") -
+                              r.log.columns.begin()],
+            0.0);
   ASSERT_FALSE(r.log.events.empty());
   EXPECT_NE(r.log.events.back().find("kind=" + kind), std::string::npos) << r.log.events.back();
   EXPECT_NE(r.log.events.back().find("action=stop"), std::string::npos) << r.log.events.back();
@@ -138,7 +141,7 @@ void expect_stopped_safely(const FaultRun& r, const std::string& kind, std::size
 TEST(RuntimeSim, NoFaultCompletes) {
   const FaultRun r = run_with({}, "");
   EXPECT_TRUE(r.summary.completed);
-  EXPECT_EQ(r.log.rows.size(), 60u);
+  EXPECT_EQ(r.log.rows.size(), 61u);  // and the zero
   EXPECT_EQ(r.zero_calls, 1);
   EXPECT_EQ(r.summary.events, 0u);
 }
@@ -153,7 +156,10 @@ TEST(RuntimeSim, ReadErrorHoldRepeatsThePreviousCommand) {
   const FaultRun r = run_with({rt::parse_fault("read-error@30x3")}, "safety: {daq_error: hold}\n");
   EXPECT_TRUE(r.summary.completed);
   ASSERT_EQ(r.written.size(), 60u);
-  for (int k = 30; k < 33; ++k) EXPECT_EQ(r.written[k], r.written[29]) << "tick " << k;
+  // what the DA held at tick 29 (its quantised current), sent again
+  const std::size_t ci = static_cast<std::size_t>(
+      std::find(r.log.columns.begin(), r.log.columns.end(), "current_wire_A") - r.log.columns.begin());
+  for (int k = 30; k < 33; ++k) EXPECT_EQ(r.written[k], r.log.rows[29][ci]) << "tick " << k;
   EXPECT_NE(r.written[33], r.written[29]);  // feedback and the ramp resume
   EXPECT_EQ(r.log.events.size(), 1u);
 }
@@ -183,8 +189,8 @@ TEST(RuntimeSim, StuckSensorStops) {
   const rt::RunSummary s = rt::run(cfg, rt::schedule_data(mass_schedule(), cfg), daq, clock, log);
   EXPECT_EQ(s.outcome, "stopped: sensor_stuck");
   // stuck from tick 20: ten identical readings by tick 29 at the latest (20 if tick 20 happened to repeat 19)
-  EXPECT_GE(log.rows.size(), 20u);
-  EXPECT_LE(log.rows.size(), 29u);
+  EXPECT_GE(log.rows.size(), 21u);  // and the zero
+  EXPECT_LE(log.rows.size(), 30u);
   EXPECT_EQ(rec.zero_calls, 1);
   EXPECT_EQ(rec.last, 0.0);
   ASSERT_EQ(log.events.size(), 1u);

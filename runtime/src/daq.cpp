@@ -90,7 +90,7 @@ DaqStatus Daq::write(std::span<const double> current_A, std::span<double> writte
 DaqStatus Daq::stop() {
   if (state_ != DaqState::active) return fail(DaqStatus::wrong_state, "%s: stop() while not active", name());
   const DaqStatus s = do_zero();
-  state_ = DaqState::configured;  // even if zeroing failed: the loop is over
+  if (s == DaqStatus::ok) state_ = DaqState::configured;  // else still active: try again
   return s;
 }
 

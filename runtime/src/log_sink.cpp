@@ -1,5 +1,7 @@
 #include <smactl/runtime/log_sink.hpp>
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -45,9 +47,18 @@ void CsvLogSink::row(std::span<const double> values) {
 
 void CsvLogSink::event(const std::string& text) { std::fprintf(f_, "# event: %s\n", text.c_str()); }
 
+bool CsvLogSink::flush() {
+  if (!f_) return ok_;
+  if (std::ferror(f_) || std::fflush(f_) != 0) ok_ = false;
+  return ok_;
+}
+
 void CsvLogSink::end() {
   if (!f_) return;
   if (std::ferror(f_) || std::fflush(f_) != 0) ok_ = false;
+  // on disk, not only in the page cache: a power cut after the run keeps the log (a pipe or a
+  // character device cannot be synced and needs not be)
+  if (::fsync(fileno(f_)) != 0 && errno != EINVAL && errno != EROFS) ok_ = false;
   if (std::fclose(f_) != 0) ok_ = false;
   f_ = nullptr;
 }

@@ -5,6 +5,8 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -36,13 +38,15 @@ const char* to_string(EventKind k) {
     case EventKind::schedule_clamped: return "schedule_clamped";
     case EventKind::heating_rate: return "heating_rate";
     case EventKind::sustained_current: return "sustained_current";
+    case EventKind::log_error: return "log_error";
+    case EventKind::zero_current: return "zero_current";
   }
   return "?";
 }
 
 namespace {
 
-constexpr int kEventKinds = 14;
+constexpr int kEventKinds = 16;
 
 std::string wire_name(const RuntimeConfig& cfg, int wire) {
   const ChannelConfig& ch = cfg.channels[static_cast<std::size_t>(wire / 2)];
@@ -59,7 +63,66 @@ bool wire_estimated(const RuntimeConfig& cfg, int wire) {
 
 volatile std::sig_atomic_t g_stop = 0;
 
-extern "C" void on_stop_signal(int sig) { g_stop = sig; }
+// What the signal handlers may touch: lock-free atomics only.
+std::atomic<Daq*> g_armed{nullptr};       ///< the DAQ of the running loop, for signal_safe_zero()
+std::atomic<int> g_flush_request{0};      ///< handler -> log thread: drain and sync the log now
+std::atomic<int> g_flush_done{0};         ///< log thread -> handler: done
+static_assert(std::atomic<Daq*>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
+
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE};
+constexpr int kCrashSignals[] = {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL};
+
+void say(const char* text) {  // write(2) only: async-signal-safe
+  std::size_t n = 0;
+  while (text[n]) ++n;
+  const ssize_t r = ::write(2, text, n);
+  (void)r;
+}
+
+void say_signal(int sig) {
+  char b[4] = {static_cast<char>('0' + sig / 10 % 10), static_cast<char>('0' + sig % 10), 0, 0};
+  say(sig >= 10 ? b : b + 1);
+}
+
+/// The signal path of the exit path: zero through the backend's signal-safe call, then let the
+/// log thread drain and sync what the loop logged (bounded wait), then the default action.
+void end_by_signal(int sig) {
+  Daq* d = g_armed.exchange(nullptr);
+  const bool zeroed = d && d->signal_safe_zero();
+  if (d) {
+    g_flush_request.store(1);
+    for (int i = 0; i < 300 && !g_flush_done.load(); ++i) {
+      timespec ts{0, 1'000'000};
+      nanosleep(&ts, nullptr);
+    }
+  }
+  say("smactl: signal ");
+  say_signal(sig);
+  if (!d) {
+    say(": no run active\n");
+  } else if (zeroed) {
+    say(": zero current sent by the DAQ's signal-safe path (not confirmed); log synced up to the last tick\n");
+  } else {
+    say(": this DAQ has no signal-safe zero: the outputs hold their last current until the rig's own "
+        "watchdog zeroes them (docs/runtime.md)\n");
+  }
+  struct sigaction sa {};
+  sa.sa_handler = SIG_DFL;
+  sigemptyset(&sa.sa_mask);
+  sigaction(sig, &sa, nullptr);
+  raise(sig);  // pending until the handler returns (the signal is blocked in it), then default
+}
+
+extern "C" void on_stop_signal(int sig) {
+  // a second stop signal while the loop has not yet ended (stuck in a call?): end now
+  if (g_stop != 0 && sig != SIGPIPE) {
+    end_by_signal(sig);
+    return;
+  }
+  if (g_stop == 0) g_stop = sig;
+}
+
+extern "C" void on_crash_signal(int sig) { end_by_signal(sig); }
 
 }  // namespace
 
@@ -68,8 +131,18 @@ void install_stop_signals() {
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: blocking calls return EINTR
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  for (int sig : kStopSignals) sigaction(sig, &sa, nullptr);
+  // crash handlers on their own stack (a stack overflow is a SIGSEGV too), for this thread
+  static char alt_stack[64 * 1024];
+  stack_t st{};
+  st.ss_sp = alt_stack;
+  st.ss_size = sizeof alt_stack;
+  sigaltstack(&st, nullptr);
+  struct sigaction crash {};
+  crash.sa_handler = on_crash_signal;
+  sigemptyset(&crash.sa_mask);
+  crash.sa_flags = SA_ONSTACK;
+  for (int sig : kCrashSignals) sigaction(sig, &crash, nullptr);
 }
 
 volatile std::sig_atomic_t* process_stop_flag() { return &g_stop; }
@@ -124,6 +197,12 @@ std::string describe(const Event& e, const RuntimeConfig& cfg) {
     case EventKind::log_overflow:
       s += " rows_lost=" + num(e.value);
       break;
+    case EventKind::log_error:
+      break;
+    case EventKind::zero_current:
+      s += " status=" + std::string(to_string(static_cast<DaqStatus>(static_cast<int>(e.limit)))) +
+           " attempts=" + num(e.value);
+      break;
   }
   s += std::string(" action=") + to_string(e.action);
   return s;
@@ -146,11 +225,20 @@ std::vector<std::string> log_columns(const RuntimeConfig& cfg, const std::vector
 
 namespace {
 
+/// What the loop and the log thread share besides the ring.
+struct LogLink {
+  std::atomic<bool> failed{false};        ///< a write or a flush of the log failed
+  std::atomic<std::int64_t> flushed{0};   ///< flush markers the log thread has flushed
+};
+
+constexpr double kRowRecord = 0, kEventRecord = 1, kFlushRecord = 2;  ///< record_[0]
+
 /// All state of one run, allocated before the first tick.
 class Runner {
  public:
-  Runner(const RuntimeConfig& cfg, const ScheduleData& s, Daq& daq, Clock& clock, const RunOptions& o)
-      : cfg_(cfg), s_(s), daq_(daq), clock_(clock), opt_(o),
+  Runner(const RuntimeConfig& cfg, const ScheduleData& s, Daq& daq, Clock& clock, const RunOptions& o,
+         LogLink& link, bool wait_for_flush)
+      : cfg_(cfg), s_(s), daq_(daq), clock_(clock), opt_(o), link_(link), wait_for_flush_(wait_for_flush),
         n_out_(cfg.outputs.size()), n_ch_(cfg.channels.size()),
         diag_names_(daq.diagnostic_names()),
         columns_(log_columns(cfg, diag_names_)),
@@ -166,6 +254,7 @@ class Runner {
     cmd_.assign(n_ch_, 0);
     cmd_prev_.assign(n_ch_, 0);
     written_.assign(n_ch_, 0);
+    held_.assign(n_ch_, 0);
     record_.assign(width_, 0);
     theta_.assign(2 * n_ch_, cfg.ambient_C);
     sustained_A2_.assign(n_ch_, 0.0);
@@ -199,6 +288,7 @@ class Runner {
       decay_.push_back(th.tau_s > 0 ? std::exp(-dt / th.tau_s) : 0.0);  // exact ZOH of 2.39
     }
     stop_flag_ = o.stop_flag ? o.stop_flag : process_stop_flag();
+    next_flush_s_ = (s.rows() ? s.time_s[0] : 0.0) + o.log_flush_s;
   }
 
   const std::vector<std::string>& columns() const { return columns_; }
@@ -238,7 +328,7 @@ class Runner {
   /// Pushes an event record (loop thread).
   void emit(EventKind kind, int index, double value, double limit, Policy action) {
     ++summary_.events;
-    record_[0] = 1;
+    record_[0] = kEventRecord;
     record_[1] = tick_time_;
     record_[2] = static_cast<double>(tick_);
     record_[3] = static_cast<double>(static_cast<int>(kind));
@@ -280,6 +370,22 @@ class Runner {
     }
   }
 
+  /// Asks the log thread to flush what it has; in simulated time waits until it has (so that a
+  /// failing log stops the run at the same tick every time).
+  void flush_marker() {
+    record_[0] = kFlushRecord;
+    if (!clock_.simulated()) {
+      if (ring_.try_push(record_)) ++markers_;  // a full ring: the log thread flushes on its clock
+      return;
+    }
+    push();
+    ++markers_;
+    if (!wait_for_flush_) return;
+    while (link_.flushed.load(std::memory_order_acquire) < markers_ && !link_.failed.load(std::memory_order_acquire)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+    }
+  }
+
   void push() {
     if (clock_.simulated()) {
       while (!ring_.try_push(record_)) std::this_thread::sleep_for(std::chrono::microseconds(50));
@@ -308,10 +414,19 @@ class Runner {
     late_us_[k] = static_cast<float>(late_ns * 1e-3);
     ++summary_.ticks;
     if (*stop_flag_) {
+      summary_.signal = *stop_flag_;
       emit(EventKind::signal, -1, *stop_flag_, 0, Policy::stop);
       stop_kind_ = EventKind::signal;
       return false;
     }
+    if (link_.failed.load(std::memory_order_acquire)) {
+      summary_.log_failed = true;
+      emit(EventKind::log_error, -1, 0, 0, Policy::stop);
+      stop_kind_ = EventKind::log_error;
+      return false;
+    }
+    // a write that failed last tick: the DA still holds held_; under hold the PI stays frozen
+    if (write_failed_ && sf.daq_error == Policy::hold) hold_ = true;
     if (late_ns >= period_ns_) {
       ++summary_.overruns;
       const bool beyond = summary_.overruns > sf.max_overruns;
@@ -337,9 +452,11 @@ class Runner {
       for (std::size_t o = 0; o < n_out_; ++o) {
         const OutputConfig& oc = cfg_.outputs[o];
         const double v = y_[o];
-        const bool out_of_range = !(v >= oc.min_si && v <= oc.max_si);
+        // +-inf is out of range even where the rig sets no range (the default bounds are +-inf)
+        const bool out_of_range = !std::isfinite(v) || !(v >= oc.min_si && v <= oc.max_si);
         condition(EventKind::sensor_range, static_cast<int>(o), out_of_range, v,
-                  v < oc.min_si ? oc.min_si : oc.max_si, sf.sensor_range);
+                  v < oc.min_si || v == -std::numeric_limits<double>::infinity() ? oc.min_si : oc.max_si,
+                  sf.sensor_range);
         const double prev = y_last_read_[o];
         const bool jump = !std::isnan(prev) && std::abs(v - prev) > oc.max_step_si;
         condition(EventKind::sensor_jump, static_cast<int>(o), jump, v - prev, oc.max_step_si, sf.sensor_jump);
@@ -360,7 +477,7 @@ class Runner {
         condition(EventKind::sensor_stuck, static_cast<int>(o),
                   stuck_count_[o] >= sf.stuck_ticks && moved >= sf.stuck_min_change_A, stuck_count_[o], moved,
                   sf.sensor_stuck);
-        y_last_read_[o] = v;
+        if (std::isfinite(v)) y_last_read_[o] = v;
         if (out_of_range || jump) sensor_hold = true;
       }
       if (!sensor_hold && !hold_) std::copy(y_.begin(), y_.end(), y_good_.begin());
@@ -382,15 +499,37 @@ class Runner {
     for (std::size_t c = 0; c < n_ch_; ++c) {
       const ChannelConfig& ch = cfg_.channels[c];
       u_ol_[c] = cfg_.mode == ControllerMode::pi ? 0.0 : input_from_current(s_.current_A[c][k]);
-      if (hold_) {
-        cmd_[c] = cmd_prev_[c];
-        continue;
-      }
       // this sample's limits: I_max, and the heating rate through the estimate (2.39 under ZOH)
       const double u_abs = ch.max_current_A * ch.max_current_A;
       const double sus_room = sustained_room_A2(c);
-      double hi = std::min({u_abs, rate_room_A2(2 * c), sus_room});
-      double lo = ch.is_signed ? -std::min({u_abs, rate_room_A2(2 * c + 1), sus_room}) : 0.0;
+      const double room_pos = std::min(rate_room_A2(2 * c), sus_room);
+      const double room_neg = ch.is_signed ? std::min(rate_room_A2(2 * c + 1), sus_room) : 0.0;
+      double hi = std::min(u_abs, da_level_below(room_pos, ch.da_resolution_A));
+      double lo = ch.is_signed ? -std::min(u_abs, da_level_below(room_neg, ch.da_resolution_A)) : 0.0;
+      const double u_held = input_from_current(held_[c]);
+      if (write_failed_ && (u_held > room_pos * (1 + 1e-9) || -u_held > room_neg * (1 + 1e-9))) {
+        // the DA did not take the last write and may not take this one: what it holds would
+        // break the sustained or the heating-rate limit next period, which no policy allows
+        const std::size_t w = u_held >= 0 ? 2 * c : 2 * c + 1;
+        const bool sustained = std::abs(u_held) > sus_room * (1 + 1e-9);
+        if (sustained) {
+          emit(EventKind::sustained_current, static_cast<int>(c), sustained_A(c, std::abs(u_held)),
+               cfg_.safety.max_sustained_current_A, Policy::stop);
+        } else {
+          emit(EventKind::heating_rate, static_cast<int>(w), heating_rate_K_per_s(w, std::abs(u_held)),
+               cfg_.safety.max_heating_rate_K_per_s, Policy::stop);
+        }
+        stopping_ = true;
+        stop_kind_ = sustained ? EventKind::sustained_current : EventKind::heating_rate;
+      }
+      if (hold_) {
+        // what the DA holds, again, within this tick's limits; the PI stays frozen
+        heating_rate_event(2 * c, u_held, u_abs);
+        if (ch.is_signed) heating_rate_event(2 * c + 1, -u_held, u_abs);
+        sustained_event(c, std::abs(u_held));
+        cmd_[c] = current_from_input(std::clamp(u_held, lo, hi));
+        continue;
+      }
       double u = 0, wanted = 0;
       if (cfg_.mode == ControllerMode::open_loop) {
         wanted = u_ol_[c];
@@ -405,7 +544,8 @@ class Runner {
         if (p < c) continue;  // done with its partner
         const ChannelConfig& other = cfg_.channels[p];
         u_ol_[p] = cfg_.mode == ControllerMode::pi ? 0.0 : input_from_current(s_.current_A[p][k]);
-        const double hi2 = std::min({other.max_current_A * other.max_current_A, rate_room_A2(2 * p), sustained_room_A2(p)});
+        const double hi2 = std::min(other.max_current_A * other.max_current_A,
+                                    da_level_below(std::min(rate_room_A2(2 * p), sustained_room_A2(p)), other.da_resolution_A));
         // the schedule's inputs as they are (not yet clamped), as the signed pair's u_ol + u_fb
         const double u1_ol = u_ol_[c], u2_ol = u_ol_[p];
         const std::size_t out = static_cast<std::size_t>(ch.output);
@@ -445,6 +585,7 @@ class Runner {
       sustained_event(c, std::abs(wanted));
       cmd_[c] = current_from_input(u);
     }
+    if (stopping_) return false;
     // hard clamp: the last line, whatever came before
     for (std::size_t c = 0; c < n_ch_; ++c) {
       const ChannelConfig& ch = cfg_.channels[c];
@@ -453,48 +594,56 @@ class Runner {
       condition(EventKind::current_limit, static_cast<int>(c), over, cmd_[c], cmd_[c] < lo ? lo : hi, Policy::warn);
       if (over) cmd_[c] = std::isnan(cmd_[c]) ? 0.0 : std::clamp(cmd_[c], lo, hi);
     }
-    // temperature estimate one period ahead with this current (2.39, exact under ZOH)
+    // temperature check one period ahead with this command (2.39, exact under ZOH)
     for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
       if (!est_[w]) continue;
       const std::size_t c = w / 2;
       const ChannelConfig& ch = cfg_.channels[c];
       const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
       const double sign = w % 2 == 0 ? 1.0 : -1.0;
-      const double i_w = sign * cmd_[c] > 0 ? std::abs(cmd_[c]) : 0.0;
       const double a = decay_[w], amb = cfg_.ambient_C;
-      double next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * i_w * i_w * (1 - a);
+      const double next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * wire_A2(sign, cmd_[c]) * (1 - a);
       const bool hot = next > sf.max_temperature_C;
       condition(EventKind::temperature, static_cast<int>(w), hot, next, sf.max_temperature_C, sf.temperature);
       if (hot && sf.temperature == Policy::hold) {
         // hold at the limit: the largest current that keeps the estimate there
         const double room = (sf.max_temperature_C - amb - (theta_[w] - amb) * a) / (th.c_K_per_A2 * (1 - a));
         cmd_[c] = sign * std::sqrt(std::max(room, 0.0));
-        next = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * std::max(room, 0.0) * (1 - a);
       }
-      theta_[w] = next;
-      summary_.max_estimated_temperature_C = std::max(summary_.max_estimated_temperature_C, next);
     }
     if (stopping_) return false;
-    // the sustained filter with the currents written (models::Limits; the NLP's s_k)
-    for (std::size_t c = 0; c < n_ch_; ++c) {
-      sustained_A2_[c] = sustained_decay_ * sustained_A2_[c] + (1 - sustained_decay_) * cmd_[c] * cmd_[c];
-    }
 
     const DaqStatus ws = daq_.write(cmd_, written_);
-    condition(EventKind::daq_write_error, 0, ws != DaqStatus::ok, static_cast<int>(ws), 0, sf.daq_error);
+    write_failed_ = ws != DaqStatus::ok;
+    if (!write_failed_) std::copy(written_.begin(), written_.end(), held_.begin());
+    // the estimate and the sustained filter (models::Limits; the NLP's s_k) advance with what
+    // the DA holds this period: the written (quantised) current, or the old one if the write failed
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
+      if (!est_[w]) continue;
+      const std::size_t c = w / 2;
+      const ChannelConfig& ch = cfg_.channels[c];
+      const WireThermal& th = w % 2 == 0 ? ch.positive_wire : ch.negative_wire;
+      const double a = decay_[w], amb = cfg_.ambient_C;
+      theta_[w] = amb + (theta_[w] - amb) * a + th.c_K_per_A2 * wire_A2(w % 2 == 0 ? 1.0 : -1.0, held_[c]) * (1 - a);
+      summary_.max_estimated_temperature_C = std::max(summary_.max_estimated_temperature_C, theta_[w]);
+    }
+    for (std::size_t c = 0; c < n_ch_; ++c) {
+      sustained_A2_[c] = sustained_decay_ * sustained_A2_[c] + (1 - sustained_decay_) * held_[c] * held_[c];
+    }
+    condition(EventKind::daq_write_error, 0, write_failed_, static_cast<int>(ws), 0, sf.daq_error);
     if (stopping_) return false;
     if (saturated) ++summary_.saturated_ticks;
 
     // log row: time, ref, meas (file units), u_ol, u_fb, current written, lateness, diagnostics,
     // estimated temperatures
     std::size_t i = 0;
-    record_[i++] = 0;
+    record_[i++] = kRowRecord;
     record_[i++] = s_.time_s[k];
     for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = ref_[o] * cfg_.outputs[o].file_per_si;
     for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = y_[o] * cfg_.outputs[o].file_per_si;
     for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = u_ol_[c];
     for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = u_fb_[c];
-    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = written_[c];
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = held_[c];
     record_[i++] = late_us_[k];
     for (double d : diag_) record_[i++] = d;
     for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
@@ -502,6 +651,10 @@ class Runner {
     }
     push();
     ++summary_.log_rows;
+    if (s_.time_s[k] >= next_flush_s_ - 1e-9) {
+      flush_marker();
+      next_flush_s_ = s_.time_s[k] + opt_.log_flush_s;
+    }
 
     for (std::size_t o = 0; o < n_out_; ++o) {
       if (std::isnan(ref_[o])) continue;
@@ -512,6 +665,56 @@ class Runner {
     }
     std::copy(cmd_.begin(), cmd_.end(), cmd_prev_.begin());
     return true;
+  }
+
+  /// The largest u = I^2 at or below u_A2 whose current is a level of a DA with step q_A (0:
+  /// exact): a command at a limit the DA then rounds to nearest cannot round above the limit.
+  static double da_level_below(double u_A2, double q_A) {
+    if (!(q_A > 0) || !std::isfinite(u_A2)) return u_A2;
+    const double i = q_A * std::floor(std::sqrt(std::max(u_A2, 0.0)) / q_A);
+    return i * i;
+  }
+
+  /// The squared current wire `sign` (+1 the first, -1 the second of a pair) carries for I.
+  static double wire_A2(double sign, double current_A) {
+    const double i = sign * current_A > 0 ? std::abs(current_A) : 0.0;
+    return i * i;
+  }
+
+  /// The one exit path for the outputs (loop thread, after the last tick or a failure): zero on
+  /// every channel through stop(), tried up to RunOptions::zero_attempts times, its outcome in
+  /// the summary, a zero_current event unless the first call confirmed it, and a last log row
+  /// at `time_s` with the current now on the DA (0, or NaN when the zero was not confirmed).
+  void zero_outputs(double time_s, std::size_t tick) {
+    if (daq_.state() != DaqState::active) {
+      summary_.zero_confirmed = true;  // never started: nothing was written
+      return;
+    }
+    DaqStatus st = DaqStatus::ok;
+    int n = 0;
+    do {
+      st = daq_.stop();
+      ++n;
+    } while (st != DaqStatus::ok && n < std::max(1, opt_.zero_attempts) && daq_.state() == DaqState::active);
+    summary_.zero_attempts = n;
+    summary_.zero_confirmed = st == DaqStatus::ok;
+    tick_time_ = time_s;
+    tick_ = static_cast<std::int64_t>(tick);
+    if (n > 1 || st != DaqStatus::ok) emit(EventKind::zero_current, -1, n, static_cast<int>(st), Policy::stop);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::size_t i = 0;
+    record_[i++] = kRowRecord;
+    record_[i++] = time_s;
+    for (std::size_t o = 0; o < 2 * n_out_; ++o) record_[i++] = nan;  // no reference, not read
+    for (std::size_t c = 0; c < 2 * n_ch_; ++c) record_[i++] = 0;     // no input asked for
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = summary_.zero_confirmed ? 0.0 : nan;
+    record_[i++] = 0;
+    for (std::size_t d = 0; d < diag_.size(); ++d) record_[i++] = nan;
+    for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
+      if (est_[w]) record_[i++] = theta_[w];
+    }
+    push();
+    ++summary_.log_rows;
   }
 
   RunSummary& summary() { return summary_; }
@@ -546,11 +749,14 @@ class Runner {
   Daq& daq_;
   Clock& clock_;
   RunOptions opt_;
+  LogLink& link_;
+  bool wait_for_flush_;
   std::size_t n_out_, n_ch_;
   std::vector<std::string> diag_names_, columns_;
   std::size_t width_;
   SpscRing<double> ring_;
   std::vector<double> y_, y_good_, y_last_read_, ref_, diag_, u_ol_, u_fb_, cmd_, cmd_prev_, written_, record_;
+  std::vector<double> held_;  ///< [channel] what the DA holds: the last write that returned ok
   std::vector<double> theta_, decay_, stuck_lo_, stuck_hi_, sq_, mx_;
   std::vector<double> sustained_A2_;  ///< [channel] the sustained filter's state, A^2
   double sustained_decay_ = 0;        ///< exp(-dt / sustained_window_s)
@@ -563,31 +769,51 @@ class Runner {
   std::int64_t period_ns_ = 0, t0_ns_ = 0, tick_ = 0;
   double tick_time_ = 0;
   bool hold_ = false, stopping_ = false, overrun_reported_ = false;
+  bool write_failed_ = false;  ///< the last write did not return ok
+  std::int64_t markers_ = 0;   ///< flush markers pushed
+  double next_flush_s_ = 0;    ///< schedule time of the next flush marker
   EventKind stop_kind_ = EventKind::signal;
   const volatile std::sig_atomic_t* stop_flag_ = nullptr;
   RunSummary summary_;
 };
 
-/// Drains the ring into the sink on a normal-priority thread.
+/// Drains the ring into the sink on a normal-priority thread and flushes it at each flush
+/// marker and every flush period of wall time (a stalled loop); on a crash signal's request it
+/// drains, syncs and closes the log at once.
 class LogThread {
  public:
-  LogThread(SpscRing<double>& ring, LogSink& sink, const RuntimeConfig& cfg, std::size_t columns)
-      : ring_(ring), sink_(sink), cfg_(cfg), columns_(columns), rec_(ring.width()) {}
+  /// `simulated`: the loop waits for flushes, so the thread polls 10 times as often when idle.
+  LogThread(SpscRing<double>& ring, LogSink& sink, const RuntimeConfig& cfg, std::size_t columns, LogLink& link,
+            double flush_s, bool simulated)
+      : ring_(ring), sink_(sink), cfg_(cfg), columns_(columns), link_(link), rec_(ring.width()),
+        idle_(simulated ? std::chrono::microseconds(50) : std::chrono::microseconds(500)),
+        flush_period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(flush_s))) {}
   void start() {
+    g_flush_request.store(0);
+    g_flush_done.store(0);
     thread_ = std::thread([this] {
       try {
+        last_flush_ = std::chrono::steady_clock::now();
         for (;;) {
           const bool finishing = done_.load(std::memory_order_acquire);
+          if (g_flush_request.load() && !g_flush_done.load()) {
+            while (ring_.try_pop(rec_)) dispatch();
+            sink_.end();
+            g_flush_done.store(1);
+          }
           bool any = false;
           while (ring_.try_pop(rec_)) {
             any = true;
             dispatch();
           }
+          if (unflushed_ && std::chrono::steady_clock::now() - last_flush_ >= flush_period_) flush();
           if (finishing && !any && ring_.empty()) break;
-          if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
+          if (!any) std::this_thread::sleep_for(idle_);
         }
       } catch (...) {
         error_ = std::current_exception();
+        link_.failed.store(true, std::memory_order_release);
         // keep draining so the producer never blocks on a dead consumer
         while (!done_.load(std::memory_order_acquire) || !ring_.empty()) {
           if (!ring_.try_pop(rec_)) std::this_thread::sleep_for(std::chrono::microseconds(500));
@@ -604,8 +830,20 @@ class LogThread {
   ~LogThread() { stop(); }
 
  private:
+  void flush() {
+    if (!sink_.flush()) link_.failed.store(true, std::memory_order_release);
+    last_flush_ = std::chrono::steady_clock::now();
+    unflushed_ = false;
+  }
   void dispatch() {
-    if (rec_[0] == 0) {
+    if (g_flush_done.load()) return;  // closed on a crash signal's request: the process ends
+    if (rec_[0] == kFlushRecord) {
+      flush();
+      link_.flushed.fetch_add(1, std::memory_order_release);
+      return;
+    }
+    unflushed_ = true;
+    if (rec_[0] == kRowRecord) {
       sink_.row(std::span<const double>(rec_).subspan(1, columns_));
       return;
     }
@@ -623,7 +861,12 @@ class LogThread {
   LogSink& sink_;
   const RuntimeConfig& cfg_;
   std::size_t columns_;
+  LogLink& link_;
   std::vector<double> rec_;
+  std::chrono::microseconds idle_;
+  std::chrono::steady_clock::duration flush_period_;
+  std::chrono::steady_clock::time_point last_flush_;
+  bool unflushed_ = false;
   std::thread thread_;
   std::atomic<bool> done_{false};
   std::exception_ptr error_;
@@ -638,7 +881,9 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
   if (daq.configure(cfg) != DaqStatus::ok) {
     throw std::runtime_error(std::string(daq.name()) + ": cannot configure: " + daq.error_message());
   }
-  Runner runner(cfg, schedule, daq, clock, options);
+  if (!(options.log_flush_s > 0)) throw std::invalid_argument("RunOptions::log_flush_s must be > 0");
+  LogLink link;
+  Runner runner(cfg, schedule, daq, clock, options, link, sink.durable());
   RunSummary& sum = runner.summary();
   sum.clamped = clamped;
 
@@ -652,7 +897,8 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
   }
 
   // real-time setup: the log thread is started first so that it keeps normal priority
-  LogThread logger(runner.ring(), sink, cfg, runner.columns().size());
+  LogThread logger(runner.ring(), sink, cfg, runner.columns().size(), link, options.log_flush_s,
+                   clock.simulated());
   bool fifo = false, locked = false;
   if (options.realtime) {
     sum.realtime_requested = true;
@@ -665,6 +911,10 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
   }
   meta.emplace_back("realtime", !options.realtime ? "off" : "requested");
   sink.begin(runner.columns(), meta);
+  if (!sink.flush()) {
+    if (locked) munlockall();
+    throw std::runtime_error("the run log cannot be written (its header did not flush: disk full?)");
+  }
   logger.start();
   if (options.realtime) {
     sched_param sp{};
@@ -681,14 +931,19 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
 
   std::exception_ptr failure;
   bool stopped_early = false;
+  bool armed = false;  // this DAQ is the one the crash handlers zero
+  std::size_t k = 0;
   try {
     if (daq.start() != DaqStatus::ok) {
       throw std::runtime_error(std::string(daq.name()) + ": cannot start: " + daq.error_message());
     }
+    if (!options.stop_flag) {
+      Daq* none = nullptr;
+      armed = g_armed.compare_exchange_strong(none, &daq);
+    }
     runner.pre_run_events(clamped);
     runner.set_start(clock.now_ns());
     if (options.on_loop_enter) options.on_loop_enter();
-    std::size_t k = 0;
     for (; k < schedule.rows(); ++k) {
       if (!runner.tick(k)) {
         stopped_early = true;
@@ -697,12 +952,26 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
     }
     // the last row's current is held for its period, then zero
     if (!stopped_early) clock.sleep_until_ns(runner.deadline(schedule.rows()));
-    if (options.on_loop_exit) options.on_loop_exit();
   } catch (...) {
     failure = std::current_exception();
+    stopped_early = true;
   }
-  // every exit path: zero current on every channel, then the log
-  if (daq.state() == DaqState::active) daq.stop();
+  // the one exit path: zero current on every channel, checked, retried, logged; then the log
+  try {
+    const double dt = cfg.sample_period_s();
+    const double end_s = schedule.rows() == 0 ? 0.0
+                         : k < schedule.rows() ? schedule.time_s[k]
+                                               : schedule.time_s.back() + dt;
+    runner.zero_outputs(end_s, k);
+  } catch (...) {
+    if (!failure) failure = std::current_exception();
+  }
+  if (armed) {
+    Daq* self = &daq;
+    g_armed.compare_exchange_strong(self, nullptr);
+  }
+  if (options.on_loop_exit) options.on_loop_exit();
+  if (!sum.zero_confirmed) sum.zero_error = daq.error_message();
   if (fifo) {
     sched_param sp{};
     pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
@@ -720,6 +989,7 @@ RunSummary run(const RuntimeConfig& cfg, ScheduleData schedule, Daq& daq, Clock&
   }
   logger.stop();
   sink.end();
+  sum.log_failed = sum.log_failed || link.failed.load();
   if (failure) std::rethrow_exception(failure);
   if (logger.error()) std::rethrow_exception(logger.error());
   runner.finish_stats();

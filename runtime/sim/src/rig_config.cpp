@@ -89,6 +89,7 @@ RuntimeConfig runtime_config(const models::Rig& rig, const models::Plant& plant)
     cc.output = ci.output;
     cc.output_sign = ci.output_sign;
     cc.max_current_A = rig.limits.max_current_A;
+    cc.da_resolution_A = rig.da_resolution_A;
     if (ch < rig.pi.size()) {
       cc.kp = rig.pi[ch].kp;
       cc.ti_s = rig.pi[ch].ti_s;

@@ -74,6 +74,9 @@ struct ChannelConfig {
   int output = 0;         ///< the output its feedback acts on
   double output_sign = -1;  ///< sign of d(output)/du (3.6: -1 where heating shortens q)
   double max_current_A = 1;  ///< hard limit, never exceeded whatever the schedule says
+  /// The DA's step (A; 0: exact). Commands at the heating-rate or sustained-current limit are
+  /// rounded down to a level, so that the DA's own rounding to nearest cannot exceed them.
+  double da_resolution_A = 0;
   double kp = 0;          ///< A^2 per SI output unit (3.6)
   double ti_s = 1;
   WireThermal positive_wire, negative_wire;  ///< negative_wire only for a signed channel

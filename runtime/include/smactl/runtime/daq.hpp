@@ -52,8 +52,14 @@ class Daq {
   /// Sends the currents (A) and holds them until the next write; `written_A` receives what the
   /// converter actually produces (quantised), one per channel.
   DaqStatus write(std::span<const double> current_A, std::span<double> written_A);
-  /// Writes zero current to every channel and leaves the active state.
+  /// Writes zero current to every channel and leaves the active state; when the zero write does
+  /// not return ok the DAQ stays active, so that stop() can be tried again (and close() tries).
   DaqStatus stop();
+  /// Zero on every channel from a signal handler or another thread, while the loop may be in a
+  /// call: only async-signal-safe system calls on state prepared before (a pre-armed datagram,
+  /// an ioctl). True if the backend sent it; the default cannot and returns false (then only the
+  /// rig's own watchdog zeroes the outputs: docs/runtime.md).
+  virtual bool signal_safe_zero() noexcept { return false; }
   /// Writes zero current if still active, releases the device.
   DaqStatus close();
 
@@ -91,6 +97,7 @@ class ForwardingDaq : public Daq {
   const char* name() const override { return inner_.name(); }
   const std::vector<std::string>& diagnostic_names() const override { return inner_.diagnostic_names(); }
   void diagnostics(std::span<double> out) const override { inner_.diagnostics(out); }
+  bool signal_safe_zero() noexcept override { return inner_.signal_safe_zero(); }
 
  protected:
   DaqStatus do_open() override { return forward(inner_.open()); }
@@ -100,7 +107,7 @@ class ForwardingDaq : public Daq {
   DaqStatus do_write(std::span<const double> current_A, std::span<double> written_A) override {
     return forward(inner_.write(current_A, written_A));
   }
-  DaqStatus do_zero() override { return inner_.stop(); }
+  DaqStatus do_zero() override { return forward(inner_.stop()); }
   void do_close() override { inner_.close(); }
   /// s, with the inner backend's message recorded when it is not ok (no allocation).
   DaqStatus forward(DaqStatus s) { return s == DaqStatus::ok ? s : fail(s, "%s", inner_.error_message()); }

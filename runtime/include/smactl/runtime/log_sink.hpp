@@ -21,8 +21,10 @@ class CsvLogSink final : public LogSink {
              const std::vector<std::pair<std::string, std::string>>& metadata) override;
   void row(std::span<const double> values) override;
   void event(const std::string& text) override;
-  void end() override;
-  /// False if a write or the final flush failed (the message says which file).
+  bool flush() override;  ///< fflush; false once a write or a flush has failed
+  bool durable() const override { return true; }
+  void end() override;    ///< fflush, fsync, fclose
+  /// False if a write, a flush or the final sync failed (the message says which file).
   bool ok() const { return ok_; }
   const std::string& path() const { return path_; }
 
@@ -68,6 +70,11 @@ class TeeLogSink final : public LogSink {
     a_.event(text);
     b_.event(text);
   }
+  bool flush() override {
+    const bool fa = a_.flush();
+    return b_.flush() && fa;
+  }
+  bool durable() const override { return a_.durable() || b_.durable(); }
   void end() override {
     a_.end();
     b_.end();

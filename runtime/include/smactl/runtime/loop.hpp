@@ -2,9 +2,12 @@
 //   read -> sensor checks -> schedule row k -> PI with anti-windup (3.6) -> sign routing (3.15)
 //   -> hard clamp to the channel limit -> lumped temperature estimate (2.39) -> write -> log.
 // Nothing in a tick allocates, locks or does I/O: rows and events go into a preallocated
-// single-producer ring that a normal-priority thread drains into a LogSink. Every way out of
-// run() (end of schedule, a safety stop, SIGINT/SIGTERM, a DAQ error, an exception) writes zero
-// current to every channel and flushes the log before returning or rethrowing.
+// single-producer ring that a normal-priority thread drains into a LogSink and flushes every
+// RunOptions::log_flush_s. Every way out of run() (end of schedule, a safety stop, a stop
+// signal, a DAQ or log error, an exception) goes through one exit path: zero current written to
+// every channel, checked and retried, its outcome logged (a zero_current event and a last row)
+// and returned in the summary, then the log synced. Crash signals zero through the backend's
+// signal-safe zero (install_stop_signals); what is and is not guaranteed: docs/runtime.md.
 #pragma once
 
 #include <smactl/runtime/clock.hpp>
@@ -31,11 +34,13 @@ enum class EventKind : std::uint8_t {
   overrun,          ///< a tick started at least one period late (counted; acts past the count)
   daq_read_error,
   daq_write_error,
-  signal,           ///< SIGINT / SIGTERM
+  signal,           ///< a stop signal: SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE
   log_overflow,     ///< the log ring was full in real time: rows lost (counted in the summary)
   schedule_clamped, ///< SchedulePolicy::clamp changed schedule rows (before the first tick)
   heating_rate,     ///< the command was limited to keep the estimated heating rate <= the limit
   sustained_current,  ///< the command was limited to keep the channel's sustained RMS <= the limit
+  log_error,        ///< the log could not be written or flushed: the run stops
+  zero_current,     ///< the exit path's zero write: its status and the attempts it took
 };
 const char* to_string(EventKind k);
 
@@ -60,7 +65,12 @@ class LogSink {
                      const std::vector<std::pair<std::string, std::string>>& metadata) = 0;
   virtual void row(std::span<const double> values) = 0;
   virtual void event(const std::string& text) = 0;  ///< one describe() line
-  virtual void end() = 0;                           ///< flush; called on every exit path
+  /// Hands what was written so far to the operating system (every RunOptions::log_flush_s, on
+  /// the log thread); false when the log can no longer be written (the run then stops).
+  virtual bool flush() { return true; }
+  /// True when flush() reaches a file: in simulated time the loop then waits for each flush.
+  virtual bool durable() const { return false; }
+  virtual void end() = 0;  ///< flush and sync; called on every exit path
 };
 
 /// Tracking of the measured output against the reference, in file units.
@@ -84,6 +94,13 @@ struct RunSummary {
   std::vector<ClampedRange> clamped;
   bool realtime_requested = false, realtime_granted = false;
   std::vector<std::string> warnings;  ///< e.g. SCHED_FIFO not permitted: print them
+  int signal = 0;                 ///< the stop signal that ended the run, 0 if none
+  /// The exit path's zero write: confirmed by the DAQ (ok) within `zero_attempts` calls of
+  /// stop(); when not, `zero_error` is the backend's last message.
+  bool zero_confirmed = false;
+  int zero_attempts = 0;
+  std::string zero_error;
+  bool log_failed = false;        ///< a write or flush of the log failed (the run was stopped)
 };
 
 struct RunOptions {
@@ -98,9 +115,20 @@ struct RunOptions {
   void (*on_loop_exit)() = nullptr;
   /// Test hook, called on the loop thread after read(): may stall the tick.
   void (*after_read)(std::int64_t tick) = nullptr;
+  /// The log is flushed (LogSink::flush) every this many seconds of schedule time and, should
+  /// the loop stall, of wall time: what a crash or SIGKILL can lose (docs/runtime.md). In
+  /// simulated time the loop waits for each flush, so that runs stay reproducible.
+  double log_flush_s = 0.1;
+  /// stop() calls on the exit path before the zero is reported as not confirmed.
+  int zero_attempts = 3;
 };
 
-/// SIGINT / SIGTERM set the process-wide stop flag (the loop notices it at the next tick).
+/// Stop signals SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE set the process-wide stop flag: the
+/// loop ends at its next tick through the exit path. A second stop signal (SIGPIPE aside) while
+/// the first is pending, and the crash signals SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, zero
+/// the outputs at once through the running DAQ's signal_safe_zero(), ask the log thread to
+/// drain and sync the log (waiting at most 0.3 s), and end the process with the signal's
+/// default action. Only async-signal-safe calls happen in the handlers.
 void install_stop_signals();
 volatile std::sig_atomic_t* process_stop_flag();
 

@@ -7,6 +7,8 @@
 
 #include <smactl/runtime/daq.hpp>
 
+#include <sys/socket.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -48,6 +50,15 @@ class RemoteDaq final : public Daq {
   const std::vector<std::string>& diagnostic_names() const override { return diag_names_; }
   void diagnostics(std::span<double> out) const override;
   const std::string& server_rig() const { return server_rig_; }
+  /// The zero op as one header-only datagram, without waiting for the reply (send(2) only).
+  bool signal_safe_zero() noexcept override {
+    struct {
+      std::uint32_t magic, seq;
+      std::uint16_t op, status, count, text_size;
+    } h{remote::kMagic, seq_ + 1, static_cast<std::uint16_t>(remote::Op::zero), 0, 0, 0};
+    static_assert(sizeof h == remote::kHeaderSize, "the header of remote::Message");
+    return fd_ >= 0 && ::send(fd_, &h, sizeof h, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<long>(sizeof h);
+  }
 
  protected:
   DaqStatus do_open() override;

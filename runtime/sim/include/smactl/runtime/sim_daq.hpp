@@ -17,6 +17,8 @@ class SimDaq final : public Daq {
   const char* name() const override { return "sim"; }
   const std::vector<std::string>& diagnostic_names() const override { return names_; }
   void diagnostics(std::span<double> out) const override;
+  /// The plant lives in this process: the signal that ends the process ends its current too.
+  bool signal_safe_zero() noexcept override { return true; }
 
  protected:
   DaqStatus do_open() override { return DaqStatus::ok; }
