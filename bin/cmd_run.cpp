@@ -66,6 +66,10 @@ nlohmann::ordered_json summary_json(const rt::RunSummary& s, const RunOptions& o
   j["schedule_clamped_ranges"] = s.clamped.size();
   j["realtime"] = {{"requested", s.realtime_requested}, {"granted", s.realtime_granted}};
   j["warnings"] = s.warnings;
+  j["zero_current"] = {{"confirmed", s.zero_confirmed}, {"attempts", s.zero_attempts}};
+  if (!s.zero_confirmed) j["zero_current"]["error"] = s.zero_error;
+  if (s.signal) j["signal"] = s.signal;
+  j["log_failed"] = s.log_failed;
   return j;
 }
 
@@ -213,10 +217,18 @@ void run_run(const RunOptions& o) {
       throw UserError(e.what());
     } catch (const std::runtime_error& e) {
       daq.close();
+      if (!sink->ok()) throw UserError(o.output + ": writing the run log failed: " + e.what());
       throw UserError(e.what());
     }
-    daq.close();
-    if (!sink->ok()) throw UserError(o.output + ": writing the run log failed");
+    // close() zeroes once more if the exit path's zero was not confirmed (the DAQ stayed active)
+    const bool still_active = daq.state() == rt::DaqState::active;
+    const rt::DaqStatus closed = daq.close();
+    if (still_active) {
+      ++s.zero_attempts;
+      if (closed == rt::DaqStatus::ok) s.zero_confirmed = true;
+      else s.zero_error = daq.error_message();
+    }
+    if (!sink->ok()) s.log_failed = true;
   }
   for (const std::string& w : s.warnings) std::cerr << "smactl run: warning: " << w << "\n";
   nlohmann::ordered_json j = summary_json(s, o, rig.name);
@@ -237,8 +249,18 @@ void run_run(const RunOptions& o) {
     std::cout << "  max estimated wire temperature " << s.max_estimated_temperature_C << " C; " << s.events
               << " safety events (see '# event:' lines in the log)\n";
   }
+  if (!s.zero_confirmed) {
+    throw UserError("run " + s.outcome + "; zero current NOT confirmed: " + daq.name() + " did not confirm the zero write in " +
+                    std::to_string(s.zero_attempts) + " attempts (" + s.zero_error +
+                    "): the DA may still hold the last current: switch the amplifier off; log " + o.output);
+  }
+  if (s.log_failed) {
+    throw UserError("run " + s.outcome + "; zero current written to every channel (confirmed by the DAQ); " + o.output +
+                    ": writing the run log failed (disk full?): the log is complete only up to its last flush");
+  }
   if (!s.completed) {
-    throw UserError("run stopped (" + s.outcome + "); zero current written to every channel; log " + o.output);
+    throw UserError("run stopped (" + s.outcome + "); zero current written to every channel (confirmed by the DAQ); log " +
+                    o.output);
   }
 }
 

@@ -146,6 +146,7 @@ void run_simulate(const SimulateOptions& o) {
     }
     log.columns = std::move(mem.columns);
     log.rows = std::move(mem.rows);
+    if (summary.zero_row && !log.rows.empty()) log.rows.pop_back();  // the tracking error of the ticks only
     log.saturated_samples = static_cast<int>(summary.saturated_ticks);
     for (const runtime::OutputConfig& out : cfg.outputs) tracked_outputs.push_back(out.name + "_" + out.file_unit);
     run_outcome = summary.outcome;

@@ -125,6 +125,22 @@ class CliRun : public CliTest {
     port = std::atoi(read_text(port_file).c_str());
     return pid;
   }
+  /// Starts `smactl-run ARGS...` in the background, its stderr in err.txt, its stdout in out.txt.
+  pid_t spawn_run(std::vector<std::string> args) {
+    const std::string err = path("err.txt").string(), out = path("out.txt").string();
+    args.insert(args.begin(), SMACTL_RUN_BIN);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      freopen(err.c_str(), "w", stderr);
+      freopen(out.c_str(), "w", stdout);
+      execv(SMACTL_RUN_BIN, argv.data());
+      _exit(127);
+    }
+    return pid;
+  }
   static int wait_exit(pid_t pid) {
     int status = 0;
     waitpid(pid, &status, 0);
@@ -157,7 +173,7 @@ TEST_F(CliRun, RunOnSimInSimulatedTimeGivesTheSameLogAsSimulate) {
   EXPECT_EQ(a, b) << "smactl simulate and smactl run --daq sim differ";
   EXPECT_EQ(a, c) << "smactl simulate and smactl-run run differ";
   const std::string sched = read_text(path("s.csv"));
-  EXPECT_EQ(data_rows(a), data_rows(sched));
+  EXPECT_EQ(data_rows(a), data_rows(sched) + 1);  // and the zero current after the last row
   EXPECT_GT(data_rows(a), 80u);  // preparation + 4 s at 20 Hz
   EXPECT_CONTAINS(a, "# daq: sim\n# clock: simulated\n");
 }
@@ -176,7 +192,7 @@ TEST_F(CliRun, SimRemoteAt20HzCompletesAndMatchesTheInProcessPlant) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["completed"].get<bool>());
   EXPECT_EQ(j["ticks"], 40);
-  EXPECT_EQ(j["log_rows"], 40);
+  EXPECT_EQ(j["log_rows"], 41);  // 40 ticks and the zero
   EXPECT_GE(j["lateness_us"]["max"].get<double>(), j["lateness_us"]["p99"].get<double>());
   EXPECT_GE(wall_s, 2.0 - 0.05);  // paced by the clock: 40 periods of 50 ms (the last held one)
   std::cout << "sim-remote 20 Hz: lateness p50 " << j["lateness_us"]["p50"] << " us, p99 " << j["lateness_us"]["p99"]
@@ -201,7 +217,7 @@ TEST_F(CliRun, SimRemoteAt1kHzCompletesWithTheSummary) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["completed"].get<bool>()) << r.out;
   EXPECT_EQ(j["ticks"], 2000);
-  EXPECT_EQ(j["log_rows"].get<long>() + j["log_rows_lost"].get<long>(), 2000);
+  EXPECT_EQ(j["log_rows"].get<long>() + j["log_rows_lost"].get<long>(), 2001);  // and the zero
   for (const char* k : {"p50", "p99", "max"}) EXPECT_TRUE(j["lateness_us"].contains(k));
   EXPECT_TRUE(j["tracking"].contains("q_mm"));
   std::cout << "sim-remote 1 kHz: lateness p50 " << j["lateness_us"]["p50"] << " us, p99 " << j["lateness_us"]["p99"]
@@ -210,15 +226,8 @@ TEST_F(CliRun, SimRemoteAt1kHzCompletesWithTheSummary) {
 
 TEST_F(CliRun, SigtermEndsWithZeroCurrentAndAnIntactLog) {
   write_text(path("s.csv"), ramp_schedule(20, 20.0));
-  const std::string out = path("run.csv").string(), sched = path("s.csv").string();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    freopen(path("err.txt").c_str(), "w", stderr);
-    freopen("/dev/null", "w", stdout);
-    execl(SMACTL_RUN_BIN, SMACTL_RUN_BIN, "run", "--rig", "mass", "--schedule", sched.c_str(), "--pace", "realtime",
-          "-o", out.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  const std::string out = path("run.csv").string();
+  const pid_t pid = spawn_run({"run", "--rig", "mass", "--schedule", path("s.csv").string(), "--pace", "realtime", "-o", out});
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit(pid), 1);
@@ -228,7 +237,111 @@ TEST_F(CliRun, SigtermEndsWithZeroCurrentAndAnIntactLog) {
   EXPECT_GE(rows, 5u);    // about 20 rows in 1 s at 20 Hz
   EXPECT_LT(rows, 400u);  // stopped long before the end
   EXPECT_EQ(log.back(), '\n');  // flushed: the last line is complete
-  EXPECT_CONTAINS(read_text(path("err.txt")), "zero current written to every channel");
+  EXPECT_CONTAINS(read_text(path("err.txt")), "zero current written to every channel (confirmed by the DAQ)");
+}
+
+/// The last data line of a run log, split at commas.
+std::vector<std::string> last_row(const std::string& log) {
+  std::vector<std::string> lines;
+  std::istringstream in(log);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != '#') lines.push_back(line);
+  }
+  std::vector<std::string> cells;
+  if (lines.empty()) return cells;
+  std::stringstream ss(lines.back());
+  std::string c;
+  while (std::getline(ss, c, ',')) cells.push_back(c);
+  return cells;
+}
+
+TEST_F(CliRun, SighupEndsWithZeroCurrentLoggedAsTheLastRow) {
+  // an ssh session that drops: SIGHUP, as SIGTERM
+  write_text(path("s.csv"), ramp_schedule(20, 20.0));
+  const std::string out = path("run.csv").string();
+  const pid_t pid = spawn_run({"run", "--rig", "mass", "--schedule", path("s.csv").string(), "--pace", "realtime", "-o", out});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  kill(pid, SIGHUP);
+  EXPECT_EQ(wait_exit(pid), 1) << "exit status 1 after the exit path, not killed by the signal";
+  const std::string log = read_text(out);
+  EXPECT_CONTAINS(log, "kind=signal signal=1 action=stop");
+  const std::vector<std::string> header = [&] {
+    std::istringstream in(log);
+    std::string line;
+    while (std::getline(in, line) && (line.empty() || line[0] == '#')) {}
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    return cells;
+  }();
+  const auto ci = std::find(header.begin(), header.end(), "current_wire_A") - header.begin();
+  const std::vector<std::string> last = last_row(log);
+  ASSERT_EQ(last.size(), header.size());
+  EXPECT_EQ(last[static_cast<std::size_t>(ci)], "0") << "the zero current is the last row";
+  EXPECT_CONTAINS(read_text(path("err.txt")), "zero current written to every channel (confirmed by the DAQ)");
+}
+
+TEST_F(CliRun, FrozenRigSimIsReportedAsZeroNotConfirmed) {
+  // rig-sim frozen mid-run (SIGSTOP): the reads time out, the run stops, and the zero gets no
+  // reply: the run must say so, not that zero current was written
+  write_text(path("s.csv"), ramp_schedule(20, 20.0));
+  int port = 0;
+  const pid_t sim = start_rig_sim("mass", port);
+  ASSERT_GT(port, 0) << read_text(path("rig-sim.log"));
+  const std::string out = path("run.csv").string();
+  const pid_t pid = spawn_run({"run", "--rig", "mass", "--schedule", path("s.csv").string(), "--daq",
+                               "sim-remote:" + std::to_string(port), "--timeout-s", "0.1", "-o", out, "--json"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  kill(sim, SIGSTOP);
+  const int code = wait_exit(pid);
+  kill(sim, SIGCONT);
+  kill(sim, SIGTERM);
+  wait_exit(sim);
+  EXPECT_EQ(code, 1);
+  const std::string err = read_text(path("err.txt"));
+  EXPECT_CONTAINS(err, "zero current NOT confirmed");
+  EXPECT_CONTAINS(err, "switch the amplifier off");
+  EXPECT_EQ(err.find("zero current written"), std::string::npos) << err;
+  const auto j = nlohmann::json::parse(read_text(path("out.txt")));
+  EXPECT_FALSE(j["zero_current"]["confirmed"].get<bool>());
+  EXPECT_EQ(j["zero_current"]["attempts"], 4);  // three on the exit path, one more in close()
+  const std::string log = read_text(out);
+  EXPECT_CONTAINS(log, "kind=zero_current status=timeout attempts=3 action=stop");
+}
+
+TEST_F(CliRun, AbortZeroesRigSimAtOnceNotByItsWatchdog) {
+  // SIGABRT (an assert, std::terminate): the crash path sends the zero datagram at once; before,
+  // the current stayed on until rig-sim's watchdog zeroed it 0.5 s later
+  write_text(path("s.csv"), ramp_schedule(20, 20.0, "mass", 0.9));
+  int port = 0;
+  const pid_t sim = start_rig_sim("mass", port);
+  ASSERT_GT(port, 0) << read_text(path("rig-sim.log"));
+  const pid_t pid = spawn_run({"run", "--rig", "mass", "--schedule", path("s.csv").string(), "--daq",
+                               "sim-remote:" + std::to_string(port), "-o", path("run.csv").string()});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGABRT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // twice rig-sim's watchdog
+  kill(sim, SIGTERM);
+  wait_exit(sim);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGABRT) << "wait status " << status;
+  EXPECT_CONTAINS(read_text(path("err.txt")), "signal 6: zero current sent by the DAQ's signal-safe path");
+  const std::string sim_log = read_text(path("rig-sim.log"));
+  EXPECT_EQ(sim_log.find("current set to zero"), std::string::npos) << "the watchdog had to zero it:\n" << sim_log;
+  const std::string log = read_text(path("run.csv"));
+  EXPECT_GE(data_rows(log), 20u) << "synced up to the last tick";
+  EXPECT_EQ(log.back(), '\n');
+}
+
+TEST_F(CliRun, UnwritableLogIsRefusedBeforeTheFirstTick) {
+  write_text(path("s.csv"), ramp_schedule(20, 2.0));
+  const auto r = run_bin("run --rig mass --schedule " + qpath("s.csv") + " -o /dev/full");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, "/dev/full: writing the run log failed");
+  EXPECT_EQ(r.out, "") << "nothing was played";
 }
 
 TEST_F(CliRun, ComediWithoutADeviceFailsClearly) {
@@ -284,7 +397,7 @@ TEST_F(CliRun, FaultFromTheCommandLineStopsTheRun) {
   EXPECT_EQ(r.exit_code, 1);
   const auto j = nlohmann::json::parse(r.out.substr(0, r.out.find('\n')));
   EXPECT_EQ(j["outcome"], "stopped: daq_read_error");
-  EXPECT_EQ(j["log_rows"], 10);
+  EXPECT_EQ(j["log_rows"], 11);  // ticks 0..9 and the zero at 0.5 s
   EXPECT_CONTAINS(read_text(path("r.csv")), "# event: time_s=0.5 tick=10 kind=daq_read_error status=read error action=stop");
   const auto bad = run_bin("run --rig mass --schedule " + qpath("s.csv") + " --fault melt@3 -o " + qpath("r.csv"));
   EXPECT_EQ(bad.exit_code, 1);
@@ -353,7 +466,7 @@ TEST_F(CliRun, CameraReplayGivesTheFrameCurvatures) {
       for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
       run.push_back(cells);
     }
-    ASSERT_EQ(run.size(), meas.rows.size() + 1);
+    ASSERT_EQ(run.size(), meas.rows.size() + 2);  // the header, the ticks, the zero current
     ASSERT_EQ(meas.rows.size(), 6u);
     const auto col = [&](const std::string& name) {
       const auto at = std::find(run[0].begin(), run[0].end(), name);

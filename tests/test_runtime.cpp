@@ -232,7 +232,7 @@ TEST(RuntimeLoop, PiReachesTheReferenceAndEndsWithZeroCurrent) {
   EXPECT_NEAR(log.rows[399][cm], 2.0, 0.01);  // mm: 0.5 % of the reference
   EXPECT_EQ(log.rows.back()[0], 4.0);         // the last row's period held, then zero
   EXPECT_EQ(log.rows.back()[ci], 0.0);
-  EXPECT_TRUE(std::isnan(log.rows.back()[cm]));  // not read
+  EXPECT_EQ(log.rows.back()[cm], log.rows[399][cm]);  // not read again: the last reading
   EXPECT_TRUE(sum.zero_confirmed);
   EXPECT_EQ(sum.zero_attempts, 1);
   EXPECT_EQ(d.zero_calls, 1);

@@ -337,7 +337,9 @@ TEST(RuntimeFaults, ZeroWriteIsRetriedAndItsOutcomeReported) {
     EXPECT_NE(s.zero_error.find("zero write 3 not confirmed"), std::string::npos) << s.zero_error;
     ASSERT_EQ(log.events.size(), 1u);
     EXPECT_EQ(log.events[0], "time_s=0.5 tick=50 kind=zero_current status=timeout attempts=3 action=stop");
-    EXPECT_TRUE(std::isnan(log.rows.back()[col(log.columns, "current_wire_A")]));
+    // the last current the DA took, which it may still hold
+    EXPECT_EQ(log.rows.back()[col(log.columns, "current_wire_A")], rec.last[0]);
+    EXPECT_GT(rec.last[0], 0.0);
   }
 }
 
@@ -706,8 +708,8 @@ TEST(RuntimeFaults, MatrixEveryFaultEveryPolicyWireAndBeam) {
           ASSERT_GE(lf.rows.size(), 1u) << cell;
           ticks_logged = lf.rows.size() - 1;
           const auto& z = lf.rows.back();
-          const double expected_zero = mf.inject == Inject::peer_gone ? std::nan("") : 0.0;
-          EXPECT_TRUE(z[ci] == expected_zero || (std::isnan(z[ci]) && std::isnan(expected_zero))) << cell << ": " << z[ci];
+          // zero, or (peer gone) the last current the DA took
+          EXPECT_EQ(z[ci], mf.inject == Inject::peer_gone ? rec.last[0] : 0.0) << cell;
           const double end_s = rec.completed ? kMatrixRows * 0.05 : 0.05 * static_cast<double>(rec.run_ticks - 1);
           EXPECT_NEAR(z[0], end_s, 1e-12) << cell;
           EXPECT_EQ(ticks_logged, rec.completed ? rec.run_ticks : rec.run_ticks - 1) << cell;

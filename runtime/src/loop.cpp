@@ -684,7 +684,9 @@ class Runner {
   /// The one exit path for the outputs (loop thread, after the last tick or a failure): zero on
   /// every channel through stop(), tried up to RunOptions::zero_attempts times, its outcome in
   /// the summary, a zero_current event unless the first call confirmed it, and a last log row
-  /// at `time_s` with the current now on the DA (0, or NaN when the zero was not confirmed).
+  /// at `time_s` with the current now on the DA: 0, or when the zero was not confirmed the last
+  /// current the DA took; the other columns repeat the last tick's values (finite, so that
+  /// readers that refuse NaN read it), with no input asked for (u_ol, u_fb 0) and late_us 0.
   void zero_outputs(double time_s, std::size_t tick) {
     if (daq_.state() != DaqState::active) {
       summary_.zero_confirmed = true;  // never started: nothing was written
@@ -701,20 +703,21 @@ class Runner {
     tick_time_ = time_s;
     tick_ = static_cast<std::int64_t>(tick);
     if (n > 1 || st != DaqStatus::ok) emit(EventKind::zero_current, -1, n, static_cast<int>(st), Policy::stop);
-    const double nan = std::numeric_limits<double>::quiet_NaN();
     std::size_t i = 0;
     record_[i++] = kRowRecord;
     record_[i++] = time_s;
-    for (std::size_t o = 0; o < 2 * n_out_; ++o) record_[i++] = nan;  // no reference, not read
-    for (std::size_t c = 0; c < 2 * n_ch_; ++c) record_[i++] = 0;     // no input asked for
-    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = summary_.zero_confirmed ? 0.0 : nan;
+    for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = ref_[o] * cfg_.outputs[o].file_per_si;
+    for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = y_good_[o] * cfg_.outputs[o].file_per_si;
+    for (std::size_t c = 0; c < 2 * n_ch_; ++c) record_[i++] = 0;  // no input asked for
+    for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = summary_.zero_confirmed ? 0.0 : held_[c];
     record_[i++] = 0;
-    for (std::size_t d = 0; d < diag_.size(); ++d) record_[i++] = nan;
+    for (double d : diag_) record_[i++] = d;
     for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
       if (est_[w]) record_[i++] = theta_[w];
     }
     push();
     ++summary_.log_rows;
+    summary_.zero_row = true;
   }
 
   RunSummary& summary() { return summary_; }
@@ -793,6 +796,13 @@ class LogThread {
     g_flush_request.store(0);
     g_flush_done.store(0);
     thread_ = std::thread([this] {
+      // signals sent to the process go to the loop thread, whose handler needs this thread free
+      // to drain the log (abort() unblocks SIGABRT for itself)
+      sigset_t mask;
+      sigemptyset(&mask);
+      for (int sig : kStopSignals) sigaddset(&mask, sig);
+      sigaddset(&mask, SIGABRT);
+      pthread_sigmask(SIG_BLOCK, &mask, nullptr);
       try {
         last_flush_ = std::chrono::steady_clock::now();
         for (;;) {

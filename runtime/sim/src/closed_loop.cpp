@@ -56,6 +56,7 @@ ClosedLoopResult run_schedule(models::VirtualRig& rig, const trajectories::Sched
   daq.close();
   res.log.columns = sink.columns;
   res.log.rows = std::move(sink.rows);
+  if (res.summary.zero_row && !res.log.rows.empty()) res.log.rows.pop_back();  // the ticks only
   res.log.saturated_samples = static_cast<int>(res.summary.saturated_ticks);
   return res;
 }

@@ -101,6 +101,9 @@ struct RunSummary {
   int zero_attempts = 0;
   std::string zero_error;
   bool log_failed = false;        ///< a write or flush of the log failed (the run was stopped)
+  /// The log's last row is the exit path's zero current, after the last tick (analyses of the
+  /// schedule's ticks leave it out).
+  bool zero_row = false;
 };
 
 struct RunOptions {
