@@ -77,7 +77,7 @@ rt::ScheduleData frame_schedule(const rt::RuntimeConfig& c, int ticks) {
 /// over the run by more than `min_change` 1/m (the frames were really measured).
 void expect_measured_curvatures(const rt::MemoryLogSink& log, std::size_t ticks,
                                 double min_change) {
-  ASSERT_EQ(log.rows.size(), ticks);
+  ASSERT_EQ(log.rows.size(), ticks + 1);  // and the zero current after the last tick
   for (int b = 0; b < cam::kBeams; ++b) {
     const std::string name = "meas_curvature" + std::to_string(b + 1) + "_per_m";
     const auto it = std::find(log.columns.begin(), log.columns.end(), name);
