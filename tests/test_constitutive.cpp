@@ -323,20 +323,19 @@ TEST_P(ModelProperty, ClosedStrainCycleReturnsToItsStartState) {
 TEST_P(ModelProperty, DriversInvertEachOtherOnRandomHistories) {
   // The stress driver gives the strain driver's history back at every step; so does the
   // temperature driver (strain + stress -> temperature), here step by step from its own states.
-  // On niti-default every step must invert exactly. On the other materials two model defects
-  // show, and each step that meets one is counted, reported, and the walk resumes from the
-  // history's state (the test is then marked skipped; every other step is still checked):
+  // On niti-default every step must invert exactly. On the other materials each step that does
+  // not is counted by kind, reported, and the walk resumes from the history's state (every other
+  // step is still checked):
   //  - out_of_range: the elastic trial's root lies outside the material's range and the
-  //    transformation sides are not tried;
-  //  - no_solution although the history's state is one: of the elastic trial's two roots (a
-  //    quadratic in theta where the moduli move with temperature) the one nearest the previous
-  //    temperature is taken even when its xi is outside [0, 1], and the other, admissible, root is
-  //    never tried;
+  //    transformation sides were not tried (a mended defect: must stay at zero);
+  //  - no_solution although the history's state is one: of the elastic trial's two roots the one
+  //    nearest the previous temperature was taken although its xi left [0, 1] (mended: zero);
   //  - another preimage: the elastic trial at the previous m has an admissible root that gives
-  //    the same strain and stress (checked) at a temperature far from the previous one, and is
-  //    taken although the history moved along a transformation side near the previous
-  //    temperature (where austenite's elastic line slides almost along itself with temperature,
-  //    pi_theta near zero, the elastic root is ill-conditioned).
+  //    the same strain and stress (checked) at a temperature far from the previous one, and
+  //    §2.4.3 takes it first although the history moved along a transformation side near the
+  //    previous temperature (where austenite's elastic line slides almost along itself with
+  //    temperature, pi_theta near zero, the elastic root is ill-conditioned). The inverse is not
+  //    unique there; the test is then marked skipped with the count.
   const TemperatureDriverOptions topt = material().temperature_driver_options();
   const bool strict = GetParam().label == "niti_default";
   int transformation_steps = 0, out_of_range = 0, missed = 0, other_preimage = 0;
@@ -393,6 +392,9 @@ TEST_P(ModelProperty, DriversInvertEachOtherOnRandomHistories) {
     }
   }
   EXPECT_GT(transformation_steps, 200) << "the histories must exercise AM and MA";
+  // The first two are defects of the driver, mended: they must not come back.
+  EXPECT_EQ(out_of_range, 0) << first_out_of_range;
+  EXPECT_EQ(missed, 0) << first_missed;
   if (out_of_range + missed + other_preimage > 0) {
     GTEST_SKIP() << GetParam().label << ": the temperature driver does not invert " << out_of_range + missed + other_preimage
                  << " of 8000 steps (every other step inverts): " << out_of_range

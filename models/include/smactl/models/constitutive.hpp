@@ -325,8 +325,8 @@ struct Candidate {
   bool in_range = false;
 };
 
-/// Solve (p - Ap)Be - (e - Ae)Bp = 0 for theta. Of two roots, the one inside the material's
-/// range nearest target_C. A degenerate line (no theta dependence) takes the theta nearest
+/// Solve (p - Ap)Be - (e - Ae)Bp = 0 for theta. Of two roots, the one whose free coordinate lies
+/// in [free_lo, free_hi], then the one inside the material's range, then the one nearest target_C. A degenerate line (no theta dependence) takes the theta nearest
 /// target_C for which the free coordinate lies in [free_lo, free_hi]. The caller checks the free
 /// coordinate of a non-degenerate root.
 template <class T>
@@ -377,16 +377,23 @@ Candidate solve_line_temperature(const AffineLine<T>& l, const T& e, const T& p,
   }
   std::array<T, 2> roots;
   const int n = solve_quadratic(a, b, cc, ts, roots);
+  // A root whose free coordinate lies in [free_lo, free_hi] before one that leaves it, then one
+  // inside the range, then the nearest the target: the admissible root is never passed over.
   int best = -1;
-  bool best_in = false;
+  bool best_adm = false, best_in = false;
   double best_dist = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
     const double tv = value_of(roots[i]);
     if (!std::isfinite(tv)) continue;
+    const bool adm = admissible(free_coordinate(l, roots[i], e, p));
     const bool in = tv >= opt.theta_min_C - kRangeSlack_K && tv <= opt.theta_max_C + kRangeSlack_K;
     const double dist = std::abs(tv - target_C);
-    if (best < 0 || (in && !best_in) || (in == best_in && dist < best_dist)) {
+    const bool better = best < 0 || (adm != best_adm ? adm
+                                     : in != best_in ? in
+                                                     : dist < best_dist);
+    if (better) {
       best = i;
+      best_adm = adm;
       best_in = in;
       best_dist = dist;
     }
@@ -404,7 +411,8 @@ Candidate solve_line_temperature(const AffineLine<T>& l, const T& e, const T& p,
 /// Strain + stress -> temperature (the inverse the open loop needs). The same return mapping:
 /// try m fixed (a quadratic in theta, closed form); if xi leaves its range, move along the AM
 /// (xi = 1) or MA (xi = 0) side (again a quadratic), past a vertex onto the elastic martensite
-/// or austenite line. Of two roots the one inside the material's range nearest the target
+/// or austenite line. Of two roots the admissible one, then the one inside the material's range
+/// nearest the target
 /// (default: the previous temperature) is taken; a degenerate line (pi_theta = 0) is reported
 /// with status `degenerate` and resolved the same way. A solution outside the range is not
 /// admissible: the next line of the chain is tried, and `out_of_range` is returned only when no
