@@ -568,7 +568,9 @@ TEST(Comedi, WithoutADeviceOpenFailsCleanly) {
   rt::ComediDaq daq("/dev/comedi-not-here");
   EXPECT_EQ(daq.open(), rt::DaqStatus::no_device);
   EXPECT_NE(std::string(daq.error_message()).find("/dev/comedi-not-here"), std::string::npos);
+  EXPECT_FALSE(daq.signal_safe_zero()) << "nothing configured: no zero could have been sent";
   daq.close();
+  EXPECT_FALSE(daq.signal_safe_zero());
 }
 
 }  // namespace

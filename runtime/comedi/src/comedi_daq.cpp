@@ -3,6 +3,9 @@
 
 #include <comedilib.h>
 
+#include <sys/ioctl.h>
+
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -40,6 +43,12 @@ struct ComediDaq::Impl {
   comedi_t* dev = nullptr;
   comedi_calibration_t* cal = nullptr;
   std::vector<Channel> in, out;
+  // signal_safe_zero(): one INSN_WRITE of each output's zero code, built at configure and never
+  // resized after, for a bare ioctl on the device's descriptor (no library call, no allocation).
+  int fd = -1;
+  std::vector<lsampl_t> zero_data;
+  std::vector<comedi_insn> zero_insns;
+  std::atomic<bool> armed{false};
 };
 
 std::string comedi_device(const std::string& spec, const std::string& rig_device) {
@@ -152,7 +161,30 @@ DaqStatus ComediDaq::do_configure(const RuntimeConfig& cfg) {
     if (s != DaqStatus::ok) return s;
     m.out.push_back(ch);
   }
+  m.armed = false;
+  m.fd = comedi_fileno(m.dev);
+  m.zero_data.clear();
+  for (const Channel& ch : m.out) m.zero_data.push_back(ch.zero_raw);
+  m.zero_insns.assign(m.out.size(), comedi_insn{});
+  for (std::size_t i = 0; i < m.out.size(); ++i) {
+    comedi_insn& insn = m.zero_insns[i];
+    insn.insn = INSN_WRITE;
+    insn.n = 1;
+    insn.data = &m.zero_data[i];
+    insn.subdev = static_cast<unsigned>(m.out[i].map.subdevice);
+    insn.chanspec = CR_PACK(m.out[i].map.channel, m.out[i].map.range, m.out[i].map.aref);
+  }
+  m.armed = m.fd >= 0;
   return DaqStatus::ok;
+}
+
+bool ComediDaq::signal_safe_zero() noexcept {
+  if (!impl_ || !impl_->armed.load()) return false;
+  bool all = true;
+  for (comedi_insn& insn : impl_->zero_insns) {
+    if (ioctl(impl_->fd, COMEDI_INSN, &insn) < 0) all = false;  // what comedi_data_write does
+  }
+  return all;
 }
 
 DaqStatus ComediDaq::do_read(std::span<double> y) {
@@ -205,6 +237,7 @@ DaqStatus ComediDaq::do_zero() {
 
 void ComediDaq::do_close() {
   if (!impl_) return;
+  impl_->armed = false;
   if (impl_->cal) comedi_cleanup_calibration(impl_->cal);
   impl_->cal = nullptr;
   if (impl_->dev) comedi_close(impl_->dev);

@@ -20,6 +20,9 @@ class ComediDaq final : public Daq {
   ~ComediDaq() override;
   const char* name() const override { return "comedi"; }
   const std::string& device() const { return device_; }
+  /// Zero on every output with a bare ioctl per channel on codes prepared at configure (the
+  /// INSN_WRITE that comedi_data_write issues); false before configure or after close.
+  bool signal_safe_zero() noexcept override;
 
  protected:
   DaqStatus do_open() override;
