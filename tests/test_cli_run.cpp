@@ -209,11 +209,12 @@ TEST_F(CliRun, RunSimulateAndReportStateOneTrackingErrorOfTheSameLog) {
   // the definition, computed here from the log: ref - true after the first second
   const tr::CsvTable log = tr::read_csv_file(path("run.csv").string());
   const std::size_t t = log.require("time_s"), r = log.require("ref_q_mm"),
-                    y = log.require("true_q_mm");
+                    y = log.require("true_q_mm"), late = log.require("late_us");
   double sq = 0, mx = 0;
   int n = 0;
   for (const auto& row : log.rows) {
     if (row[t] < 1 - 1e-9) continue;
+    if (row[late] < 0) continue;  // the final zero-current row, no tick
     sq += (row[r] - row[y]) * (row[r] - row[y]);
     mx = std::max(mx, std::abs(row[r] - row[y]));
     ++n;

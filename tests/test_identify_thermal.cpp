@@ -560,7 +560,7 @@ TEST(IdentifyThermalLogs, NanOrEmptyCurrentOrTimeRefused) {
 
 TEST(IdentifyThermalLogs, InfiniteValueRefused) {
   EXPECT_CONTAINS(wire_error("time_s,current_A,temperature_C\n0,0,20\n1,0,inf\n"),
-                  "log.csv:3:5 (column 'temperature_C'): 'inf' is not finite");
+                  "log.csv:3:5 (column 'temperature_C'): 'inf' is not a finite number");
 }
 
 TEST(IdentifyThermalLogs, StrayTextLineRefusedWithLine) {

@@ -112,7 +112,7 @@ TEST(PiAntiWindup, AtTheLowerLimitInTheLoopTheCurrentRisesRightAfterTheErrorReve
   rt::SimulatedClock clock;
   rt::MemoryLogSink log;
   rt::run(config(), step_schedule(130, 100, -2e-3, 5e-3), d, clock, log);
-  ASSERT_EQ(log.rows.size(), 130u);
+  ASSERT_EQ(log.rows.size(), 131u);  // 130 ticks and the final zero row
   const std::size_t ci = col(log, "current_wire_A"), cf = col(log, "u_fb_wire_A2"), cm = col(log, "meas_q_mm");
   for (std::size_t k = 0; k < 100; ++k) {
     EXPECT_EQ(log.rows[k][ci], 0.0) << "tick " << k;
@@ -135,7 +135,7 @@ TEST(PiCurrentLimit, AnUnreachableReferenceNeitherWindsUpThePiNorTripsTheHardCla
   const std::size_t step = 200;
   const rt::RunSummary sum = rt::run(config(), step_schedule(260, step, 20e-3, 1e-3), d, clock, log);
   EXPECT_TRUE(sum.completed);
-  ASSERT_EQ(log.rows.size(), 260u);
+  ASSERT_EQ(log.rows.size(), 261u);  // 260 ticks and the final zero row
   const std::size_t ci = col(log, "current_wire_A");
   for (const std::string& e : log.events) {
     EXPECT_EQ(e.find("kind=current_limit"), std::string::npos) << e;

@@ -686,7 +686,8 @@ class Runner {
   /// the summary, a zero_current event unless the first call confirmed it, and a last log row
   /// at `time_s` with the current now on the DA: 0, or when the zero was not confirmed the last
   /// current the DA took; the other columns repeat the last tick's values (finite, so that
-  /// readers that refuse NaN read it), with no input asked for (u_ol, u_fb 0) and late_us 0.
+  /// readers that refuse NaN read it), with no input asked for (u_ol, u_fb 0) and late_us -1,
+  /// which marks it as no tick (tracking errors leave it out, trajectories/tracking.hpp).
   void zero_outputs(double time_s, std::size_t tick) {
     if (daq_.state() != DaqState::active) {
       summary_.zero_confirmed = true;  // never started: nothing was written
@@ -710,7 +711,7 @@ class Runner {
     for (std::size_t o = 0; o < n_out_; ++o) record_[i++] = y_good_[o] * cfg_.outputs[o].file_per_si;
     for (std::size_t c = 0; c < 2 * n_ch_; ++c) record_[i++] = 0;  // no input asked for
     for (std::size_t c = 0; c < n_ch_; ++c) record_[i++] = summary_.zero_confirmed ? 0.0 : held_[c];
-    record_[i++] = 0;
+    record_[i++] = -1;  // late_us: not a tick
     for (double d : diag_) record_[i++] = d;
     for (std::size_t w = 0; w < 2 * n_ch_; ++w) {
       if (est_[w]) record_[i++] = theta_[w];

@@ -35,10 +35,12 @@ TrackingError tracking_error_after(const std::vector<std::string>& columns,
                                 output + " and true_" + output + " or meas_" + output);
   }
   if (rows.empty()) return out;
+  const std::ptrdiff_t late = find("late_us");  // < 0 on a run log's final zero-current row
   const double t0 = rows.front()[static_cast<std::size_t>(t)];
   double sq = 0;
   for (const std::vector<double>& row : rows) {
     if (row[static_cast<std::size_t>(t)] - t0 < preparation_s - 1e-9) continue;
+    if (late >= 0 && row[static_cast<std::size_t>(late)] < 0) continue;  // not a tick
     const double ref = row[static_cast<std::size_t>(r)];
     if (std::isnan(ref)) continue;
     const double e = ref - row[static_cast<std::size_t>(y)];

@@ -2,7 +2,8 @@
 // (`smactl run`, `smactl simulate`, `smactl report`, the tuning and the schedules' closed-loop
 // checks). For output X it is ref_X - true_X where the log has the plant's truth (a simulated
 // rig), else ref_X - meas_X (a rig's sensors), over the rows at least the log's preparation
-// after its first row; rows without a reference (NaN) are left out.
+// after its first row; rows without a reference (NaN) and a run log's final zero-current row
+// (late_us -1: written after the last tick, not a tick) are left out.
 #pragma once
 
 #include <cstddef>
