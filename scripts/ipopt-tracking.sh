@@ -58,7 +58,8 @@ if [ "$explicit_rigs" -gt 0 ] || [ -n "${IPOPT_FLAGS:-}" ]; then RESULTS_WRITE=0
 build=$(dirname "$(dirname "$smactl")")
 
 # rms LOG PERIOD KIND SCALE FORMAT -> RMS of ref_* - KIND_* (KIND true or pred) over the last two
-# periods, pooled over every output column (both joints, all four beams), times SCALE. A run that
+# periods, pooled over every output column (both joints, all four beams), times SCALE; a run log's
+# final zero-current row (late_us -1, docs/runtime.md) is no tick and left out. A run that
 # a safety policy stopped (the rig files' temperature: stop) is marked "stopped T s (kind)": its
 # RMS is over the last two periods it ran, not comparable with a whole run (with the rig copies'
 # temperature: hold below, none should be).
@@ -67,9 +68,11 @@ rms() {
     /^# event:.*action=stop/ {split($0, f, " ")
                              for (i in f) {if (f[i] ~ /^time_s=/) st = substr(f[i], 8); if (f[i] ~ /^kind=/) sk = substr(f[i], 6)}}
     /^#/ {next}
-    !hdr {for (i = 1; i <= NF; i++) if ($i ~ /^ref_/) {name = substr($i, 5)
-            for (j = 1; j <= NF; j++) if ($j == kind "_" name) {k++; r[k] = i; c[k] = j}}
+    !hdr {for (i = 1; i <= NF; i++) {if ($i == "late_us") late = i
+            if ($i ~ /^ref_/) {name = substr($i, 5)
+            for (j = 1; j <= NF; j++) if ($j == kind "_" name) {k++; r[k] = i; c[k] = j}}}
           hdr = 1; next}
+    late && $late < 0 {next}  # a run log final zero-current row: no tick
     {t[n] = $1; for (i = 1; i <= k; i++) e[i, n] = $r[i] - $c[i]; n++}
     END {t_end = t[n-1]; s = 0; m = 0
          for (j = 0; j < n; j++) if (t[j] > t_end - 2 * period + 1e-9)
