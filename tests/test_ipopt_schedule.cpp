@@ -484,21 +484,26 @@ TEST(IpoptSchedule, CrossesTheLoopOfASlowSinusoidWithinAMicrometre) {
 // 2's equilibrium there fell to its gravity equilibrium (2.35 rad against 0.785), its solves
 // ended in Restoration_Failure or at the iteration limit, and 10 outer iterations reached 0.53x
 // of the thesis open loop; a slack wire now re-engages once stretched (docs/ipopt.md).
-TEST(IpoptSchedule, FingerJointWhoseWiresGoSlackConverges) {
-  const md::Rig r = model("finger");
+/// The finger's joint 1 on a 0.2 rad sinusoid of 20 s for 60 s, joint 2 held at rest; no preparation.
+IpoptResult finger_joint1_sinusoid(const md::Rig& r) {
   const std::vector<double> rest = rest_outputs_si(r);
-  ASSERT_EQ(rest.size(), 2u);
   DesiredMotion m;
   m.time_s = trajectories::uniform_times(60, r.sample_rate_Hz);
   trajectories::WaveParameters w;
   w.amplitude = 0.2;
-  w.offset = rest[0];
+  w.offset = rest.at(0);
   w.period_s = 20;
   m.outputs_si = {trajectories::sample_values(trajectories::sinusoid(w), m.time_s),
-                  std::vector<double>(m.time_s.size(), rest[1])};
+                  std::vector<double>(m.time_s.size(), rest.at(1))};
   IpoptOptions o;
   o.preparation_s = 0;
-  const IpoptResult res = ipopt_schedule(r, m, o);
+  return ipopt_schedule(r, m, o);
+}
+
+TEST(IpoptSchedule, FingerJointWhoseWiresGoSlackConverges) {
+  const md::Rig r = model("finger");
+  ASSERT_EQ(rest_outputs_si(r).size(), 2u);
+  const IpoptResult res = finger_joint1_sinusoid(r);
   std::printf("[ ipopt ] finger, joint-1 sinusoid 20 s: predicted RMS %.3g rad (thesis open loop %.3g), "
               "the NLP's own %.3g, status %s, %d outer, %.2f s\n",
               res.predicted_rms, res.inverse_rms, res.nlp_model_rms, res.ipopt_status.c_str(),
@@ -516,19 +521,7 @@ TEST(IpoptSchedule, FingerJointSinusoidReachesAQuarterOfTheThesisOpenLoop) {
                   "The first solve is accepted; outer iterations 2-6, on the branches it froze, end "
                   "at 0.00115 and are rejected (the NLP's own prediction 0.000284 rad: the frozen "
                   "branches of joint 2's wires, docs/design/branch-fixing.md)";
-  const md::Rig r = model("finger");
-  const std::vector<double> rest = rest_outputs_si(r);
-  DesiredMotion m;
-  m.time_s = trajectories::uniform_times(60, r.sample_rate_Hz);
-  trajectories::WaveParameters w;
-  w.amplitude = 0.2;
-  w.offset = rest[0];
-  w.period_s = 20;
-  m.outputs_si = {trajectories::sample_values(trajectories::sinusoid(w), m.time_s),
-                  std::vector<double>(m.time_s.size(), rest[1])};
-  IpoptOptions o;
-  o.preparation_s = 0;
-  const IpoptResult res = ipopt_schedule(r, m, o);
+  const IpoptResult res = finger_joint1_sinusoid(model("finger"));
   EXPECT_LT(res.predicted_rms, 0.25 * res.inverse_rms);
 }
 
