@@ -3,6 +3,7 @@
 // It records what it was sent; nothing in it allocates, so it serves the allocation tests too.
 #pragma once
 
+#include <smactl/runtime/config.hpp>
 #include <smactl/runtime/daq.hpp>
 
 #include <algorithm>
@@ -46,5 +47,32 @@ class FirstOrderDaq final : public runtime::Daq {
   }
   void do_close() override {}
 };
+
+inline constexpr double kFirstOrderKp = 50, kFirstOrderTi_s = 0.2;  // A^2/m, s
+
+/// The runtime configuration the first-order plant is tested with: one output q (mm), one wire
+/// channel (PI kp 50 A^2/m, Ti 0.2 s, Table 3.3's wire), 100 Hz, a 100 C temperature limit.
+inline runtime::RuntimeConfig first_order_config() {
+  runtime::RuntimeConfig c;
+  c.rig_name = "fake";
+  c.sample_rate_Hz = 100;
+  c.ambient_C = 22;
+  runtime::OutputConfig o;
+  o.name = "q";
+  o.file_unit = "mm";
+  o.file_per_si = 1e3;
+  c.outputs.push_back(o);
+  runtime::ChannelConfig ch;
+  ch.name = "wire";
+  ch.output = 0;
+  ch.output_sign = 1;  // heating raises y here
+  ch.max_current_A = 1.0;
+  ch.kp = kFirstOrderKp;
+  ch.ti_s = kFirstOrderTi_s;
+  ch.positive_wire = {4.0, 250.0};  // Table 3.3's wire
+  c.channels.push_back(ch);
+  c.safety.max_temperature_C = 100;
+  return c;
+}
 
 }  // namespace smactl::test

@@ -24,28 +24,7 @@ namespace rt = smactl::runtime;
 /// The first-order plant behind the DAQ interface, with its default pole a = 0.8 per sample.
 using FakeDaq = smactl::test::FirstOrderDaq;
 
-rt::RuntimeConfig config() {
-  rt::RuntimeConfig c;
-  c.rig_name = "fake";
-  c.sample_rate_Hz = 100;
-  c.ambient_C = 22;
-  rt::OutputConfig o;
-  o.name = "q";
-  o.file_unit = "mm";
-  o.file_per_si = 1e3;
-  c.outputs.push_back(o);
-  rt::ChannelConfig ch;
-  ch.name = "wire";
-  ch.output = 0;
-  ch.output_sign = 1;  // heating raises y here
-  ch.max_current_A = 1.0;
-  ch.kp = 50;
-  ch.ti_s = 0.2;
-  ch.positive_wire = {4.0, 250.0};  // Table 3.3's wire
-  c.channels.push_back(ch);
-  c.safety.max_temperature_C = 100;
-  return c;
-}
+rt::RuntimeConfig config() { return smactl::test::first_order_config(); }
 
 rt::ScheduleData schedule(std::size_t rows, double current_A, double ref_m) {
   rt::ScheduleData s;

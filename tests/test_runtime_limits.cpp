@@ -23,27 +23,10 @@ namespace rt = smactl::runtime;
 /// its output never exceeds 0.01 m at I_max = 1 A and never goes below 0.
 using FakeDaq = smactl::test::FirstOrderDaq;
 
-constexpr double kKp = 50, kTi_s = 0.2, kDt_s = 0.01;
+constexpr double kKp = smactl::test::kFirstOrderKp, kTi_s = smactl::test::kFirstOrderTi_s, kDt_s = 0.01;
 
 rt::RuntimeConfig config() {
-  rt::RuntimeConfig c;
-  c.rig_name = "fake";
-  c.sample_rate_Hz = 100;
-  c.ambient_C = 22;
-  rt::OutputConfig o;
-  o.name = "q";
-  o.file_unit = "mm";
-  o.file_per_si = 1e3;
-  c.outputs.push_back(o);
-  rt::ChannelConfig ch;
-  ch.name = "wire";
-  ch.output = 0;
-  ch.output_sign = 1;  // heating raises y here
-  ch.max_current_A = 1.0;
-  ch.kp = kKp;
-  ch.ti_s = kTi_s;
-  ch.positive_wire = {4.0, 250.0};  // Table 3.3's wire
-  c.channels.push_back(ch);
+  rt::RuntimeConfig c = smactl::test::first_order_config();
   c.safety.max_temperature_C = 400;  // 1 A for seconds: the temperature limit is not under test
   return c;
 }
